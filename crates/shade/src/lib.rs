@@ -1,0 +1,220 @@
+//! Shading: materials, lights and the one shader both motion-blur modes call.
+//!
+//! The renderer hands [`shade`] a [`ShadingPoint`] (position, normal, optional hair
+//! tangent, direction to the eye, all in world space at one moment) and gets back
+//! outgoing radiance. Regular motion blur calls it once per visible sample, at the
+//! sample's own time; undersampled motion blur calls it at subdivision nodes of each
+//! visible triangle, once per bucket, and interpolates. Because both modes call this
+//! same function, their images differ only by where and when shading happens.
+//!
+//! The material model is the subset of `UsdPreviewSurface` a fur renderer needs:
+//! Lambertian `diffuseColor`, a normalized Blinn-Phong lobe driven by `roughness`
+//! and `specularColor`, `emissiveColor`; hair uses Kajiya-Kay (diffuse and specular
+//! terms from the fibre tangent, Kajiya & Kay 1989). Lights are `UsdLux`
+//! `DistantLight` and `SphereLight`, with USD's `intensity * 2^exposure * color`.
+//! There are no shadows yet.
+//!
+//! ```
+//! use glam::Vec3;
+//! use streak_shade::{Light, Material, ShadingPoint, shade};
+//! let light = Light::distant(Vec3::NEG_Z, Vec3::ONE, 1.0, 0.0);
+//! let point = ShadingPoint { position: Vec3::ZERO, normal: Vec3::Z, tangent: None, to_eye: Vec3::Z };
+//! let white = Material { diffuse: Vec3::ONE, specular: Vec3::ZERO, ..Material::default() };
+//! // A white Lambertian surface facing a unit distant light reflects 1/pi.
+//! let l = shade(&white, &[light], &point);
+//! assert!((l.x - std::f32::consts::FRAC_1_PI).abs() < 1e-6);
+//! ```
+
+use glam::Vec3;
+use std::f32::consts::{FRAC_1_PI, PI};
+
+/// How a surface scatters light.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Model {
+    /// Lambert plus a normalized Blinn-Phong lobe.
+    #[default]
+    Surface,
+    /// Kajiya-Kay fibre shading from the tangent.
+    Hair,
+}
+
+/// A material: the `UsdPreviewSurface` subset streak reads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Material {
+    pub model: Model,
+    pub diffuse: Vec3,
+    pub specular: Vec3,
+    /// Perceptual roughness in [0, 1].
+    pub roughness: f32,
+    pub emissive: Vec3,
+}
+
+impl Default for Material {
+    /// `UsdPreviewSurface`'s defaults: grey 0.18 diffuse, roughness 0.5, no emission.
+    fn default() -> Self {
+        Self { model: Model::Surface, diffuse: Vec3::splat(0.18), specular: Vec3::ZERO, roughness: 0.5, emissive: Vec3::ZERO }
+    }
+}
+
+impl Material {
+    /// Blinn-Phong exponent for the roughness (alpha = roughness^2, n = 2/alpha^2 - 2).
+    #[must_use]
+    pub fn specular_exponent(&self) -> f32 {
+        let alpha = (self.roughness * self.roughness).clamp(1e-3, 1.0);
+        (2.0 / (alpha * alpha) - 2.0).max(0.0)
+    }
+}
+
+/// A light source, in world space.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Light {
+    /// Light arriving from infinitely far away, travelling along `direction`.
+    Distant { direction: Vec3, radiance: Vec3 },
+    /// A spherical light of `radius` at `position` with emitted radiance `radiance`.
+    Sphere { position: Vec3, radius: f32, radiance: Vec3 },
+}
+
+impl Light {
+    /// A `DistantLight`: `direction` is where the light travels (USD: the light's -Z).
+    #[must_use]
+    pub fn distant(direction: Vec3, color: Vec3, intensity: f32, exposure: f32) -> Self {
+        Self::Distant { direction: direction.normalize_or(Vec3::NEG_Z), radiance: color * intensity * exposure.exp2() }
+    }
+
+    /// A `SphereLight`.
+    #[must_use]
+    pub fn sphere(position: Vec3, radius: f32, color: Vec3, intensity: f32, exposure: f32) -> Self {
+        Self::Sphere { position, radius: radius.max(0.0), radiance: color * intensity * exposure.exp2() }
+    }
+
+    /// Direction from `p` towards the light and the irradiance it delivers to a surface
+    /// facing it, or `None` when `p` is inside the light.
+    #[must_use]
+    pub fn incident(&self, p: Vec3) -> Option<(Vec3, Vec3)> {
+        match *self {
+            Self::Distant { direction, radiance } => Some((-direction, radiance)),
+            Self::Sphere { position, radius, radiance } => {
+                let d = position - p;
+                let dist2 = d.length_squared();
+                if dist2 <= radius * radius || dist2 == 0.0 {
+                    return None;
+                }
+                // Solid angle of a small sphere: pi r^2 / d^2 (a point light when r = 0
+                // would deliver nothing, so treat radius 0 as a unit-area emitter).
+                let area = if radius > 0.0 { PI * radius * radius } else { 1.0 };
+                Some((d / dist2.sqrt(), radiance * (area / dist2)))
+            }
+        }
+    }
+}
+
+/// Where and how a surface is seen, in world space, at one moment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadingPoint {
+    pub position: Vec3,
+    /// Unit normal (for hair ribbons, the ribbon's facing normal).
+    pub normal: Vec3,
+    /// Unit fibre direction for hair.
+    pub tangent: Option<Vec3>,
+    /// Unit direction from the point to the eye.
+    pub to_eye: Vec3,
+}
+
+/// Outgoing radiance towards the eye.
+#[must_use]
+pub fn shade(material: &Material, lights: &[Light], point: &ShadingPoint) -> Vec3 {
+    let mut out = material.emissive;
+    match (material.model, point.tangent) {
+        (Model::Hair, Some(t)) => {
+            let exponent = material.specular_exponent();
+            for light in lights {
+                let Some((wi, e)) = light.incident(point.position) else { continue };
+                let t_l = t.dot(wi).clamp(-1.0, 1.0);
+                let t_e = t.dot(point.to_eye).clamp(-1.0, 1.0);
+                let sin_l = (1.0 - t_l * t_l).max(0.0).sqrt();
+                let sin_e = (1.0 - t_e * t_e).max(0.0).sqrt();
+                let diffuse = material.diffuse * FRAC_1_PI * sin_l;
+                let cos_spec = (sin_l * sin_e - t_l * t_e).max(0.0);
+                let specular = material.specular * ((exponent + 2.0) / (2.0 * PI)) * cos_spec.powf(exponent) * sin_l;
+                out += e * (diffuse + specular);
+            }
+        }
+        _ => {
+            // Two-sided: flip the normal towards the eye.
+            let n = if point.normal.dot(point.to_eye) < 0.0 { -point.normal } else { point.normal };
+            let exponent = material.specular_exponent();
+            let has_specular = material.specular != Vec3::ZERO;
+            for light in lights {
+                let Some((wi, e)) = light.incident(point.position) else { continue };
+                let cos = n.dot(wi);
+                if cos <= 0.0 {
+                    continue;
+                }
+                let mut f = material.diffuse * FRAC_1_PI;
+                if has_specular {
+                    let h = (wi + point.to_eye).normalize_or_zero();
+                    let n_h = n.dot(h).max(0.0);
+                    f += material.specular * ((exponent + 8.0) / (8.0 * PI)) * n_h.powf(exponent);
+                }
+                out += e * f * cos;
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(normal: Vec3) -> ShadingPoint {
+        ShadingPoint { position: Vec3::ZERO, normal, tangent: None, to_eye: Vec3::Z }
+    }
+
+    #[test]
+    fn lambert_follows_cosine() {
+        let m = Material { diffuse: Vec3::ONE, ..Material::default() };
+        let l = Light::distant(Vec3::new(0.0, -1.0, -1.0), Vec3::ONE, 2.0, 1.0);
+        let c = shade(&m, &[l], &point(Vec3::Z));
+        let expected = 4.0 * FRAC_1_PI * std::f32::consts::FRAC_1_SQRT_2;
+        assert!((c.x - expected).abs() < 1e-5, "{c}");
+    }
+
+    #[test]
+    fn back_lit_surface_is_dark_but_emission_remains() {
+        let m = Material { diffuse: Vec3::ONE, emissive: Vec3::new(0.5, 0.0, 0.0), ..Material::default() };
+        let l = Light::distant(Vec3::Z, Vec3::ONE, 1.0, 0.0);
+        assert_eq!(shade(&m, &[l], &point(Vec3::Z)), Vec3::new(0.5, 0.0, 0.0));
+    }
+
+    #[test]
+    fn specular_peaks_at_mirror_direction() {
+        let m = Material { diffuse: Vec3::ZERO, specular: Vec3::ONE, roughness: 0.2, ..Material::default() };
+        let l = Light::distant(Vec3::NEG_Z, Vec3::ONE, 1.0, 0.0);
+        let head_on = shade(&m, &[l], &point(Vec3::Z)).x;
+        let tilted = shade(&m, &[l], &point(Vec3::new(0.0, 0.3, 1.0).normalize())).x;
+        assert!(head_on > 10.0 * tilted, "{head_on} vs {tilted}");
+    }
+
+    #[test]
+    fn sphere_light_falls_off_with_distance_squared() {
+        let l = Light::sphere(Vec3::new(0.0, 0.0, 2.0), 0.1, Vec3::ONE, 1.0, 0.0);
+        let far = Light::sphere(Vec3::new(0.0, 0.0, 4.0), 0.1, Vec3::ONE, 1.0, 0.0);
+        let (_, e1) = l.incident(Vec3::ZERO).expect("outside");
+        let (_, e2) = far.incident(Vec3::ZERO).expect("outside");
+        assert!((e1.x / e2.x - 4.0).abs() < 1e-4);
+        assert!(l.incident(Vec3::new(0.0, 0.0, 2.05)).is_none());
+    }
+
+    #[test]
+    fn hair_is_brightest_lit_across_the_fibre() {
+        let m = Material { model: Model::Hair, diffuse: Vec3::ONE, ..Material::default() };
+        let l = Light::distant(Vec3::NEG_Z, Vec3::ONE, 1.0, 0.0);
+        let mut p = point(Vec3::Z);
+        p.tangent = Some(Vec3::X);
+        let across = shade(&m, &[l], &p).x;
+        p.tangent = Some(Vec3::new(0.0, 0.6, 0.8));
+        let along = shade(&m, &[l], &p).x;
+        assert!(across > along && along > 0.0);
+    }
+}
