@@ -1,0 +1,276 @@
+//! The samples of one bucket and their visibility.
+
+use crate::setup::{SUBPIXEL_SCALE, TriangleSetup};
+use crate::{Filter, Rect, Tile, sampling};
+use glam::{Vec3, Vec4};
+
+/// The space-time samples of a pixel region (a bucket plus its filter margin).
+///
+/// Samples are stored pixel by pixel (row-major in the region), `spp` per pixel,
+/// sorted by time slice inside each pixel, so that both "all samples of a pixel"
+/// (for filtering) and "the samples of slice k in a pixel" (for rasterizing one
+/// triangle instance) are contiguous ranges.
+#[derive(Debug, Clone, Default)]
+pub struct SampleSet {
+    region: Rect,
+    spp: u32,
+    slices: u32,
+    /// Fixed-point raster positions.
+    x: Vec<i32>,
+    y: Vec<i32>,
+    /// Time slice of each sample.
+    slice: Vec<u16>,
+    /// Per pixel, `slices + 1` offsets (relative to the pixel's first sample).
+    slice_start: Vec<u16>,
+}
+
+impl SampleSet {
+    /// Generates the samples of `region` (reusing this set's allocations).
+    pub fn generate(&mut self, region: Rect, spp: u32, slices: u32, seed: u32) {
+        let spp = spp.clamp(1, u32::from(u16::MAX));
+        let slices = slices.clamp(1, u32::from(u16::MAX) - 1);
+        self.region = region;
+        self.spp = spp;
+        self.slices = slices;
+        let n = region.area() * spp as usize;
+        self.x.clear();
+        self.y.clear();
+        self.slice.clear();
+        self.slice_start.clear();
+        self.x.reserve(n);
+        self.y.reserve(n);
+        self.slice.reserve(n);
+        self.slice_start.reserve(region.area() * (slices as usize + 1));
+        let mut pixel_samples: Vec<(u16, i32, i32)> = Vec::with_capacity(spp as usize);
+        for py in region.y0..region.y1 {
+            for px in region.x0..region.x1 {
+                let pixel = [px as u32, py as u32];
+                pixel_samples.clear();
+                for s in 0..spp {
+                    let [fx, fy] = sampling::position(seed, pixel, s, spp);
+                    let k = sampling::slice(seed, pixel, s, spp, slices) as u16;
+                    let sx = (px as f32 + fx) * SUBPIXEL_SCALE;
+                    let sy = (py as f32 + fy) * SUBPIXEL_SCALE;
+                    pixel_samples.push((k, sx as i32, sy as i32));
+                }
+                pixel_samples.sort_unstable();
+                let mut k = 0u32;
+                for (i, &(sk, sx, sy)) in pixel_samples.iter().enumerate() {
+                    while k <= u32::from(sk) {
+                        self.slice_start.push(i as u16);
+                        k += 1;
+                    }
+                    self.x.push(sx);
+                    self.y.push(sy);
+                    self.slice.push(sk);
+                }
+                while k <= slices {
+                    self.slice_start.push(spp as u16);
+                    k += 1;
+                }
+            }
+        }
+    }
+
+    #[must_use]
+    pub fn region(&self) -> Rect {
+        self.region
+    }
+
+    #[must_use]
+    pub fn spp(&self) -> u32 {
+        self.spp
+    }
+
+    #[must_use]
+    pub fn slices(&self) -> u32 {
+        self.slices
+    }
+
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Region-local index of pixel `(px, py)` (absolute pixel coordinates inside the region).
+    #[inline]
+    #[must_use]
+    pub fn pixel_index(&self, px: i32, py: i32) -> usize {
+        (py - self.region.y0) as usize * self.region.width() as usize + (px - self.region.x0) as usize
+    }
+
+    /// The samples of region pixel `p`.
+    #[inline]
+    #[must_use]
+    pub fn pixel_samples(&self, p: usize) -> std::ops::Range<usize> {
+        let s = self.spp as usize;
+        p * s..(p + 1) * s
+    }
+
+    /// The samples of slice `k` in region pixel `p`.
+    #[inline]
+    #[must_use]
+    pub fn slice_samples(&self, p: usize, k: u32) -> std::ops::Range<usize> {
+        let base = p * (self.slices as usize + 1) + k as usize;
+        let first = p * self.spp as usize;
+        first + self.slice_start[base] as usize..first + self.slice_start[base + 1] as usize
+    }
+
+    /// Time slice of sample `i`.
+    #[inline]
+    #[must_use]
+    pub fn slice_of(&self, i: usize) -> u32 {
+        u32::from(self.slice[i])
+    }
+
+    /// Raster position of sample `i`, in pixels.
+    #[inline]
+    #[must_use]
+    pub fn position(&self, i: usize) -> [f32; 2] {
+        [self.x[i] as f32 / SUBPIXEL_SCALE, self.y[i] as f32 / SUBPIXEL_SCALE]
+    }
+
+    /// Tests every slice-`k` sample inside `setup`'s bounds and keeps the nearest hit.
+    /// Returns the number of sample tests made; `tests_per_pixel` (one counter per
+    /// region pixel) is incremented per test.
+    pub fn rasterize(
+        &self,
+        setup: &TriangleSetup,
+        slice: u32,
+        triangle: u32,
+        visibility: &mut Visibility,
+        tests_per_pixel: &mut [u32],
+    ) -> u64 {
+        let r = self.region;
+        let shift = crate::SUBPIXEL_BITS;
+        // Pixels whose samples may lie in the fixed-point bounding box.
+        let px0 = ((setup.min[0] >> shift) as i32).max(r.x0);
+        let py0 = ((setup.min[1] >> shift) as i32).max(r.y0);
+        let px1 = ((setup.max[0] >> shift) as i32).min(r.x1 - 1);
+        let py1 = ((setup.max[1] >> shift) as i32).min(r.y1 - 1);
+        let mut tests = 0u64;
+        for py in py0..=py1 {
+            for px in px0..=px1 {
+                let p = self.pixel_index(px, py);
+                let range = self.slice_samples(p, slice);
+                tests_per_pixel[p] += range.len() as u32;
+                tests += range.len() as u64;
+                for i in range {
+                    if let Some(hit) = setup.test(i64::from(self.x[i]), i64::from(self.y[i])) {
+                        if hit.depth < visibility.depth[i] {
+                            visibility.depth[i] = hit.depth;
+                            visibility.triangle[i] = triangle;
+                            visibility.barycentrics[i] = hit.barycentrics;
+                        }
+                    }
+                }
+            }
+        }
+        tests
+    }
+
+    /// Filters per-sample `colors` (RGB and coverage in A) into the pixels of `rect`
+    /// (which must lie inside the region shrunk by the filter margin, or at the image
+    /// border), writing `tile.rgba`.
+    pub fn reconstruct(&self, colors: &[Vec4], filter: &Filter, tile: &mut Tile) {
+        let rect = tile.rect;
+        let r = self.region;
+        let margin = filter.margin();
+        for py in rect.y0..rect.y1 {
+            for px in rect.x0..rect.x1 {
+                let (cx, cy) = (px as f32 + 0.5, py as f32 + 0.5);
+                let mut sum = Vec4::ZERO;
+                let mut weight = 0.0f32;
+                for qy in (py - margin).max(r.y0)..=(py + margin).min(r.y1 - 1) {
+                    for qx in (px - margin).max(r.x0)..=(px + margin).min(r.x1 - 1) {
+                        for i in self.pixel_samples(self.pixel_index(qx, qy)) {
+                            let [sx, sy] = self.position(i);
+                            let w = filter.eval(sx - cx, sy - cy);
+                            if w != 0.0 {
+                                sum += w * colors[i];
+                                weight += w;
+                            }
+                        }
+                    }
+                }
+                let out = if weight > 0.0 { sum / weight } else { Vec4::ZERO };
+                let t = tile.index(px, py);
+                tile.rgba[t] = out.to_array();
+            }
+        }
+    }
+}
+
+/// What each sample of a [`SampleSet`] sees: the nearest triangle (bucket-local
+/// index), its perspective-correct barycentrics and depth.
+#[derive(Debug, Clone, Default)]
+pub struct Visibility {
+    pub depth: Vec<f32>,
+    pub triangle: Vec<u32>,
+    pub barycentrics: Vec<Vec3>,
+}
+
+impl Visibility {
+    /// No triangle.
+    pub const NONE: u32 = u32::MAX;
+
+    /// Clears to `len` empty samples (reusing allocations).
+    pub fn reset(&mut self, len: usize) {
+        self.depth.clear();
+        self.depth.resize(len, f32::INFINITY);
+        self.triangle.clear();
+        self.triangle.resize(len, Self::NONE);
+        self.barycentrics.clear();
+        self.barycentrics.resize(len, Vec3::ZERO);
+    }
+
+    #[inline]
+    #[must_use]
+    pub fn is_hit(&self, i: usize) -> bool {
+        self.triangle[i] != Self::NONE
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slices_partition_each_pixel() {
+        let mut s = SampleSet::default();
+        let region = Rect { x0: 3, y0: 4, x1: 9, y1: 7 };
+        for (spp, slices) in [(16, 16), (16, 4), (9, 5), (4, 1), (3, 8)] {
+            s.generate(region, spp, slices, 11);
+            assert_eq!(s.len(), region.area() * spp as usize);
+            for p in 0..region.area() {
+                let mut count = 0;
+                for k in 0..slices {
+                    for i in s.slice_samples(p, k) {
+                        assert_eq!(s.slice_of(i), k);
+                        count += 1;
+                    }
+                }
+                assert_eq!(count, spp as usize);
+            }
+        }
+    }
+
+    #[test]
+    fn samples_do_not_depend_on_the_region() {
+        let mut a = SampleSet::default();
+        let mut b = SampleSet::default();
+        a.generate(Rect { x0: 0, y0: 0, x1: 8, y1: 8 }, 8, 4, 3);
+        b.generate(Rect { x0: 4, y0: 2, x1: 6, y1: 5 }, 8, 4, 3);
+        let pa = a.pixel_index(5, 3);
+        let pb = b.pixel_index(5, 3);
+        for (i, j) in a.pixel_samples(pa).zip(b.pixel_samples(pb)) {
+            assert_eq!(a.position(i), b.position(j));
+            assert_eq!(a.slice_of(i), b.slice_of(j));
+        }
+    }
+}

@@ -1,0 +1,193 @@
+//! Deterministic space-time sample patterns.
+//!
+//! Every random number is a pure function of (seed, pixel, sample index, dimension):
+//! [`hash`] mixes those four into a pattern key, and Kensler's correlated
+//! multi-jittered permutations ("Correlated Multi-Jittered Sampling", Pixar
+//! Technical Memo 13-01, 2013) turn (sample index, key) into stratified values.
+//!
+//! Why this pattern: CMJ keeps both the 2D jittered-grid strata and the 1D
+//! projections stratified for any sample count (not only squares), and is
+//! evaluated per sample with no tables, so a bucket can generate exactly the
+//! samples it needs, in any order, on any thread. Time is a separate dimension: a
+//! per-pixel random permutation of `spp` time strata, which keeps times stratified
+//! within each pixel and decorrelated from position.
+
+/// Dimensions of the sample vector; each names one independent random stream.
+pub mod dim {
+    pub const POSITION: u32 = 0;
+    pub const POSITION_JITTER_X: u32 = 1;
+    pub const POSITION_JITTER_Y: u32 = 2;
+    pub const TIME: u32 = 3;
+    pub const TIME_JITTER: u32 = 4;
+}
+
+/// A 32-bit finalizer (lowbias32, by Chris Wellons).
+#[inline]
+#[must_use]
+pub fn mix(mut x: u32) -> u32 {
+    x ^= x >> 16;
+    x = x.wrapping_mul(0x7feb_352d);
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x846c_a68b);
+    x ^= x >> 16;
+    x
+}
+
+/// A hash of (seed, pixel, sample index, dimension): the key of one random stream.
+#[inline]
+#[must_use]
+pub fn hash(seed: u32, pixel: [u32; 2], sample: u32, dimension: u32) -> u32 {
+    let mut h = mix(seed ^ 0x9e37_79b9);
+    h = mix(h ^ pixel[0]);
+    h = mix(h ^ pixel[1].rotate_left(16));
+    h = mix(h ^ sample);
+    mix(h ^ dimension.wrapping_add(0x632b_e5ab))
+}
+
+/// A float in [0, 1) from a hash.
+#[inline]
+#[must_use]
+pub fn unit(h: u32) -> f32 {
+    (h >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
+}
+
+/// Kensler's hashed permutation of `0..len` (len > 0): `permute(i, len, key)` is a
+/// bijection on `0..len` for each key.
+#[inline]
+#[must_use]
+pub fn permute(index: u32, len: u32, key: u32) -> u32 {
+    if len <= 1 {
+        return 0;
+    }
+    let mut w = len - 1;
+    w |= w >> 1;
+    w |= w >> 2;
+    w |= w >> 4;
+    w |= w >> 8;
+    w |= w >> 16;
+    let mut i = index;
+    loop {
+        i ^= key;
+        i = i.wrapping_mul(0xe170_893d);
+        i ^= key >> 16;
+        i ^= (i & w) >> 4;
+        i ^= key >> 8;
+        i = i.wrapping_mul(0x0929_eb3f);
+        i ^= key >> 23;
+        i ^= (i & w) >> 1;
+        i = i.wrapping_mul(1 | (key >> 27));
+        i = i.wrapping_mul(0x6935_fa69);
+        i ^= (i & w) >> 11;
+        i = i.wrapping_mul(0x74dc_b303);
+        i ^= (i & w) >> 2;
+        i = i.wrapping_mul(0x9e50_1cc3);
+        i ^= (i & w) >> 2;
+        i = i.wrapping_mul(0xc860_a3df);
+        i &= w;
+        i ^= i >> 5;
+        if i < len {
+            break;
+        }
+    }
+    (i.wrapping_add(key)) % len
+}
+
+/// Position of sample `s` of `n` inside pixel `pixel`, in [0, 1)^2.
+#[must_use]
+pub fn position(seed: u32, pixel: [u32; 2], s: u32, n: u32) -> [f32; 2] {
+    let n = n.max(1);
+    let m = (n as f32).sqrt() as u32;
+    let m = m.max(1);
+    let rows = n.div_ceil(m);
+    let key = hash(seed, pixel, 0, dim::POSITION);
+    let s = permute(s, n, key);
+    let (col, row) = (s % m, s / m);
+    let sx = permute(col, m, key ^ 0xa511_e9b3);
+    let sy = permute(row, rows, key ^ 0x63d8_3595);
+    let jx = unit(hash(seed, pixel, s, dim::POSITION_JITTER_X));
+    let jy = unit(hash(seed, pixel, s, dim::POSITION_JITTER_Y));
+    let x = (col as f32 + (sy as f32 + jx) / rows as f32) / m as f32;
+    let y = (row as f32 + (sx as f32 + jy) / m as f32) / rows as f32;
+    [x.min(0.999_999), y.min(0.999_999)]
+}
+
+/// Shutter fraction of sample `s` of `n` in `pixel`: one sample per time stratum,
+/// strata permuted per pixel.
+#[must_use]
+pub fn time(seed: u32, pixel: [u32; 2], s: u32, n: u32) -> f32 {
+    let n = n.max(1);
+    let stratum = permute(s, n, hash(seed, pixel, 0, dim::TIME));
+    let j = unit(hash(seed, pixel, s, dim::TIME_JITTER));
+    ((stratum as f32 + j) / n as f32).min(0.999_999)
+}
+
+/// The time slice (of `slices`) that sample `s` of `n` in `pixel` belongs to.
+#[must_use]
+pub fn slice(seed: u32, pixel: [u32; 2], s: u32, n: u32, slices: u32) -> u32 {
+    let slices = slices.max(1);
+    ((time(seed, pixel, s, n) * slices as f32) as u32).min(slices - 1)
+}
+
+/// The moment (shutter fraction) of slice `k` of `slices`: the slice's centre.
+#[must_use]
+pub fn slice_time(k: u32, slices: u32) -> f32 {
+    (k as f32 + 0.5) / slices.max(1) as f32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn permute_is_a_bijection() {
+        for len in [1u32, 2, 3, 7, 16, 33, 64] {
+            for key in [0u32, 1, 0xdead_beef] {
+                let mut seen = vec![false; len as usize];
+                for i in 0..len {
+                    let p = permute(i, len, key) as usize;
+                    assert!(!seen[p]);
+                    seen[p] = true;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn positions_are_stratified_in_both_projections() {
+        let n = 16;
+        let pts: Vec<[f32; 2]> = (0..n).map(|s| position(7, [3, 9], s, n)).collect();
+        for axis in 0..2 {
+            let mut strata = vec![0; n as usize];
+            for p in &pts {
+                strata[(p[axis] * n as f32) as usize] += 1;
+            }
+            assert!(strata.iter().all(|&c| c == 1), "axis {axis}: {strata:?}");
+        }
+        // 4x4 grid strata too.
+        let mut cells = [0; 16];
+        for p in &pts {
+            cells[(p[1] * 4.0) as usize * 4 + (p[0] * 4.0) as usize] += 1;
+        }
+        assert!(cells.iter().all(|&c| c == 1));
+    }
+
+    #[test]
+    fn times_cover_every_slice_once_when_slices_equal_spp() {
+        for pixel in [[0, 0], [5, 1], [100, 37]] {
+            let mut hit = [0; 16];
+            for s in 0..16 {
+                hit[slice(1, pixel, s, 16, 16) as usize] += 1;
+            }
+            assert!(hit.iter().all(|&c| c == 1), "{pixel:?}: {hit:?}");
+        }
+    }
+
+    #[test]
+    fn pixels_are_decorrelated() {
+        let a = position(0, [0, 0], 0, 16);
+        let b = position(0, [1, 0], 0, 16);
+        let c = position(1, [0, 0], 0, 16);
+        assert_ne!(a, b);
+        assert_ne!(a, c);
+    }
+}

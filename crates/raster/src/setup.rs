@@ -1,0 +1,190 @@
+//! Triangle setup and coverage in fixed point with a top-left fill rule.
+
+use glam::Vec3;
+
+/// Bits of sub-pixel precision of vertex and sample positions.
+pub const SUBPIXEL_BITS: u32 = 8;
+/// `1 << SUBPIXEL_BITS`.
+pub const SUBPIXEL_SCALE: f32 = (1 << SUBPIXEL_BITS) as f32;
+/// Raster coordinates beyond this many pixels from the origin are not representable
+/// (the products of edge functions must fit in `i64`); such instances are culled.
+pub const GUARD_BAND: f32 = (1 << 22) as f32;
+
+/// A raster coordinate in fixed point (rounded to the nearest step).
+#[inline]
+#[must_use]
+pub fn to_fixed(x: f32) -> i64 {
+    (x * SUBPIXEL_SCALE).round() as i64
+}
+
+/// A sample that a triangle covers: perspective-correct barycentrics of the
+/// triangle's vertices (as given to [`TriangleSetup::new`]) and depth.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hit {
+    pub barycentrics: Vec3,
+    pub depth: f32,
+}
+
+/// One triangle instance, set up for sample tests.
+///
+/// Edge function of the edge `a -> b` at `p`:
+/// `E(p) = (b.x - a.x)(p.y - a.y) - (b.y - a.y)(p.x - a.x)`, evaluated exactly in
+/// `i64` on positions snapped to 1/256 pixel. With the vertices ordered so that the
+/// area is positive, the interior has every `E > 0`. A sample exactly on an edge
+/// belongs to the triangle only if the edge is a *top* edge (horizontal, interior
+/// below, in +Y-down raster space) or a *left* edge (interior to its right): the two
+/// triangles sharing an edge traverse it in opposite directions, so exactly one of
+/// them takes such a sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TriangleSetup {
+    v: [[i64; 2]; 3],
+    /// Per edge, 0 for top-left edges and -1 otherwise: `E + bias >= 0` is inside.
+    bias: [i64; 3],
+    area: i64,
+    inv_area: f32,
+    /// 1 / depth per vertex, in the original vertex order.
+    inv_depth: Vec3,
+    /// Fixed-point bounding box, inclusive.
+    pub min: [i64; 2],
+    pub max: [i64; 2],
+    /// Whether two vertices were swapped to make the area positive.
+    flipped: bool,
+}
+
+impl TriangleSetup {
+    /// Sets up a triangle from raster positions (`x`, `y` in pixels) and depths
+    /// (`z`, positive). `None` for degenerate (zero-area), non-finite or
+    /// out-of-guard-band triangles. Both windings are accepted (no backface culling).
+    #[must_use]
+    pub fn new(vertices: [Vec3; 3]) -> Option<Self> {
+        for p in &vertices {
+            if !(p.x.abs() < GUARD_BAND && p.y.abs() < GUARD_BAND && p.z > 0.0 && p.z.is_finite()) {
+                return None;
+            }
+        }
+        let mut v = vertices.map(|p| [to_fixed(p.x), to_fixed(p.y)]);
+        let mut area = edge(v[0], v[1], v[2]);
+        let flipped = area < 0;
+        if flipped {
+            v.swap(1, 2);
+            area = -area;
+        }
+        if area == 0 {
+            return None;
+        }
+        let bias = [(1, 2), (2, 0), (0, 1)].map(|(a, b)| if is_top_left(v[a], v[b]) { 0 } else { -1 });
+        let min = [v[0][0].min(v[1][0]).min(v[2][0]), v[0][1].min(v[1][1]).min(v[2][1])];
+        let max = [v[0][0].max(v[1][0]).max(v[2][0]), v[0][1].max(v[1][1]).max(v[2][1])];
+        Some(Self {
+            v,
+            bias,
+            area,
+            inv_area: 1.0 / area as f32,
+            inv_depth: Vec3::new(1.0 / vertices[0].z, 1.0 / vertices[1].z, 1.0 / vertices[2].z),
+            min,
+            max,
+            flipped,
+        })
+    }
+
+    /// Twice the area in fixed-point units squared.
+    #[must_use]
+    pub fn area2(&self) -> i64 {
+        self.area
+    }
+
+    /// Coverage of the fixed-point sample position `(x, y)`.
+    #[inline]
+    #[must_use]
+    pub fn test(&self, x: i64, y: i64) -> Option<Hit> {
+        if x < self.min[0] || x > self.max[0] || y < self.min[1] || y > self.max[1] {
+            return None;
+        }
+        let p = [x, y];
+        let w0 = edge(self.v[1], self.v[2], p);
+        let w1 = edge(self.v[2], self.v[0], p);
+        let w2 = edge(self.v[0], self.v[1], p);
+        if (w0 + self.bias[0]) | (w1 + self.bias[1]) | (w2 + self.bias[2]) < 0 {
+            return None;
+        }
+        // Screen-space barycentrics in the original vertex order.
+        let s = Vec3::new(w0 as f32, w1 as f32, w2 as f32) * self.inv_area;
+        let s = if self.flipped { Vec3::new(s.x, s.z, s.y) } else { s };
+        // Perspective correction: interpolate 1/depth, weight by it.
+        let q = s * self.inv_depth;
+        let sum = q.x + q.y + q.z;
+        Some(Hit { barycentrics: q / sum, depth: 1.0 / sum })
+    }
+}
+
+#[inline]
+fn edge(a: [i64; 2], b: [i64; 2], p: [i64; 2]) -> i64 {
+    (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
+}
+
+/// Top edge: horizontal with the interior below (+Y down), i.e. pointing +X for a
+/// positive-area triangle; left edge: pointing -Y (interior to its right).
+#[inline]
+fn is_top_left(a: [i64; 2], b: [i64; 2]) -> bool {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    dy < 0 || (dy == 0 && dx > 0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(x: f32, y: f32) -> Vec3 {
+        Vec3::new(x, y, 1.0)
+    }
+
+    #[test]
+    fn shared_edge_sample_is_taken_exactly_once() {
+        // Two triangles of a square split along its diagonal; samples on the diagonal,
+        // on the outer edges and on the corners.
+        let a = TriangleSetup::new([v(0.0, 0.0), v(4.0, 0.0), v(4.0, 4.0)]).expect("valid");
+        let b = TriangleSetup::new([v(0.0, 0.0), v(4.0, 4.0), v(0.0, 4.0)]).expect("valid");
+        for i in 0..=4 {
+            let p = to_fixed(i as f32);
+            let hits = a.test(p, p).is_some() as u32 + b.test(p, p).is_some() as u32;
+            assert!(hits <= 1, "diagonal point {i} hit {hits} times");
+            if i > 0 && i < 4 {
+                assert_eq!(hits, 1, "interior diagonal point {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn top_left_rule_on_a_square() {
+        let a = TriangleSetup::new([v(0.0, 0.0), v(4.0, 0.0), v(4.0, 4.0)]).expect("valid");
+        let b = TriangleSetup::new([v(0.0, 0.0), v(4.0, 4.0), v(0.0, 4.0)]).expect("valid");
+        let covered = |x: f32, y: f32| a.test(to_fixed(x), to_fixed(y)).is_some() || b.test(to_fixed(x), to_fixed(y)).is_some();
+        assert!(covered(2.0, 0.0), "top edge included");
+        assert!(covered(0.0, 2.0), "left edge included");
+        assert!(!covered(2.0, 4.0), "bottom edge excluded");
+        assert!(!covered(4.0, 2.0), "right edge excluded");
+    }
+
+    #[test]
+    fn barycentrics_are_perspective_correct() {
+        // Vertex 1 twice as far: at the screen-space midpoint of edge 0-1 the true
+        // (perspective-correct) weight of vertex 1 is 1/3.
+        let t = TriangleSetup::new([Vec3::new(0.0, 0.0, 1.0), Vec3::new(8.0, 0.0, 2.0), Vec3::new(0.0, 8.0, 1.0)])
+            .expect("valid");
+        let h = t.test(to_fixed(4.0), to_fixed(0.0)).expect("top edge is inside");
+        assert!((h.barycentrics.y - 1.0 / 3.0).abs() < 1e-5, "{:?}", h.barycentrics);
+        assert!((h.depth - 4.0 / 3.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn winding_does_not_matter_and_degenerates_are_rejected() {
+        let a = TriangleSetup::new([v(0.0, 0.0), v(4.0, 0.0), v(0.0, 4.0)]).expect("valid");
+        let b = TriangleSetup::new([v(0.0, 0.0), v(0.0, 4.0), v(4.0, 0.0)]).expect("valid");
+        let (x, y) = (to_fixed(1.0), to_fixed(2.0));
+        let (ha, hb) = (a.test(x, y).expect("inside"), b.test(x, y).expect("inside"));
+        assert!((ha.barycentrics - Vec3::new(hb.barycentrics.x, hb.barycentrics.z, hb.barycentrics.y)).length() < 1e-6);
+        assert!(TriangleSetup::new([v(0.0, 0.0), v(1.0, 1.0), v(2.0, 2.0)]).is_none());
+        assert!(TriangleSetup::new([v(0.0, 0.0), v(f32::NAN, 1.0), v(2.0, 0.0)]).is_none());
+        assert!(TriangleSetup::new([v(0.0, 0.0), v(1e9, 1.0), v(2.0, 0.0)]).is_none());
+    }
+}
