@@ -1,1 +1,196 @@
-//! streak-render
+//! The renderer: composes trajectories, rasterization, shading and the shading
+//! cache into motion-blurred images, in two modes.
+//!
+//! * **Regular** ([`ShadingMode::Regular`]): every visible sample is shaded at its own
+//!   time with the triangle's position and normal at that time. Physically
+//!   accurate: curved streaks, highlights that appear mid-streak. It is *deferred*:
+//!   visibility is resolved first and only the visible samples are shaded.
+//! * **Undersampled** ([`ShadingMode::Undersampled`]): each visible triangle is shaded
+//!   once per bucket, at one moment ([`ShadeTime`]), at the nodes of a regular
+//!   subdivision ([`streak_subdiv::Level`]: 1, 3, 6, 15, 45, 153 points); every
+//!   time-instance of the triangle then looks its colour up by barycentric
+//!   coordinates in the [`streak_cache::ShadingCache`].
+//!
+//! Both modes use the same visibility samples and the same shader
+//! ([`streak_shade::shade`]), so their difference is shading alone.
+//!
+//! The frame is rendered bucket by bucket in parallel (rayon). Each bucket:
+//! 1. takes the triangles whose screen-space motion bounds overlap it (binned once
+//!    in [`prepare`](Prepared)),
+//! 2. instantiates each at every time slice and rasterizes it against that slice's
+//!    samples (`streak-raster`),
+//! 3. shades the visible samples (per mode),
+//! 4. filters its samples into its own pixels and writes them to the film.
+//!
+//! Vertex paths are *pre-linearized* (the future work the technique's author
+//! named): each vertex's raster-space path over the shutter is replaced by the
+//! fewest linear segments within `motion_tolerance` pixels of the exact path at
+//! every slice time, so building a triangle instance is three lerps.
+//!
+//! ```
+//! use streak_render::{RenderOptions, render};
+//! let scene = streak_scene::builtin::fur_ball();
+//! let options = RenderOptions { width: 32, height: 24, spp: 4, time_slices: 4, ..RenderOptions::default() };
+//! let out = render(&scene, &options, &|_, _| {}).unwrap();
+//! assert!(out.stats.visible_samples > 0);
+//! ```
+
+mod bucket;
+mod prepare;
+mod stats;
+
+pub use stats::{Seconds, Stats};
+pub use streak_raster::{Film, Filter, FilterKind};
+pub use streak_subdiv::Level;
+
+use std::time::Instant;
+use streak_scene::Scene;
+
+/// Where shading happens.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ShadingMode {
+    /// Every visible sample at its own time.
+    Regular,
+    /// Each visible triangle once per bucket at subdivision nodes, then looked up.
+    #[default]
+    Undersampled,
+}
+
+/// The moment, within the shutter, at which undersampled shading happens.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum ShadeTime {
+    Open,
+    #[default]
+    Center,
+    Close,
+    /// A shutter fraction in [0, 1].
+    Fraction(f32),
+}
+
+impl ShadeTime {
+    /// The shutter fraction.
+    #[must_use]
+    pub fn fraction(self) -> f32 {
+        match self {
+            Self::Open => 0.0,
+            Self::Center => 0.5,
+            Self::Close => 1.0,
+            Self::Fraction(f) => f.clamp(0.0, 1.0),
+        }
+    }
+}
+
+/// How to render.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderOptions {
+    pub width: u32,
+    pub height: u32,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Distinct moments per frame at which triangles are instantiated.
+    pub time_slices: u32,
+    /// Bucket edge in pixels.
+    pub bucket_size: u32,
+    /// Worker threads; `None` for all cores.
+    pub threads: Option<usize>,
+    pub shading: ShadingMode,
+    pub level: Level,
+    pub shade_time: ShadeTime,
+    /// False renders every prim at the frame time.
+    pub motion: bool,
+    pub seed: u32,
+    pub filter: Filter,
+    /// Pixels a linearized vertex path may deviate from the exact one; 0 evaluates
+    /// every vertex exactly at every slice.
+    pub motion_tolerance: f32,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        Self {
+            width: 640,
+            height: 480,
+            spp: 16,
+            time_slices: 16,
+            bucket_size: 32,
+            threads: None,
+            shading: ShadingMode::Undersampled,
+            level: Level::new(2).unwrap_or(Level::ZERO),
+            shade_time: ShadeTime::Center,
+            motion: true,
+            seed: 0,
+            filter: Filter::default(),
+            motion_tolerance: 0.1,
+        }
+    }
+}
+
+/// Why a render could not start.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RenderError {
+    #[error("invalid option: {0}")]
+    InvalidOption(String),
+    #[error(transparent)]
+    Scene(#[from] streak_scene::SceneError),
+    #[error("could not start {0} worker threads")]
+    Threads(usize),
+}
+
+/// A rendered frame.
+#[derive(Debug, Clone)]
+pub struct Output {
+    pub film: Film,
+    pub stats: Stats,
+}
+
+/// Renders `scene`. `progress(done, total)` is called after each bucket, from worker
+/// threads.
+///
+/// # Errors
+/// Invalid options (zero resolution, spp or slices), an invalid scene, or a thread
+/// pool that cannot start.
+pub fn render(scene: &Scene, options: &RenderOptions, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Output, RenderError> {
+    let start = Instant::now();
+    check_options(options)?;
+    scene.validate()?;
+    let prepared = prepare::Prepared::new(scene, options);
+    let prepare_seconds = start.elapsed().as_secs_f64();
+
+    let render_start = Instant::now();
+    let threads = options.threads.unwrap_or(0);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|_| RenderError::Threads(threads))?;
+    let (film, bucket_stats) = pool.install(|| bucket::render_buckets(&prepared, options, progress));
+    let render_seconds = render_start.elapsed().as_secs_f64();
+
+    let stats = Stats::collect(scene, options, &prepared, &bucket_stats, prepare_seconds, render_seconds);
+    Ok(Output { film, stats })
+}
+
+fn check_options(o: &RenderOptions) -> Result<(), RenderError> {
+    let bad = |m: &str| Err(RenderError::InvalidOption(m.into()));
+    if o.width == 0 || o.height == 0 || o.width > 32768 || o.height > 32768 {
+        return bad("resolution must be between 1x1 and 32768x32768");
+    }
+    if o.spp == 0 || o.spp > 4096 {
+        return bad("spp must be between 1 and 4096");
+    }
+    if o.time_slices == 0 || o.time_slices > 4096 {
+        return bad("time slices must be between 1 and 4096");
+    }
+    if o.bucket_size == 0 || o.bucket_size > 4096 {
+        return bad("bucket size must be between 1 and 4096");
+    }
+    if !(o.motion_tolerance.is_finite() && o.motion_tolerance >= 0.0) {
+        return bad("motion tolerance must be finite and >= 0");
+    }
+    if let ShadeTime::Fraction(f) = o.shade_time {
+        if !(0.0..=1.0).contains(&f) {
+            return bad("shade time fraction must be in [0, 1]");
+        }
+    }
+    if o.threads == Some(0) {
+        return bad("threads must be at least 1");
+    }
+    Ok(())
+}

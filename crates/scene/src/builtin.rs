@@ -68,7 +68,7 @@ pub fn fur_ball() -> Scene {
         material: 1,
         blur_scale: 1.0,
     };
-    let mut camera = Camera::look_at(Vec3::new(0.0, 0.4, 5.5), Vec3::ZERO, 35.0);
+    let mut camera = Camera::look_at(Vec3::new(0.0, 0.5, 8.0), Vec3::ZERO, 35.0);
     camera.path = "/Camera".into();
     camera.shutter_open = -0.25;
     camera.shutter_close = 0.25;
@@ -95,8 +95,8 @@ pub fn fur_ball() -> Scene {
             },
         ],
         lights: vec![
-            Light::distant(Vec3::new(0.6, -0.5, -0.8), Vec3::new(1.0, 0.95, 0.9), 2.5, 0.0),
-            Light::sphere(Vec3::new(-4.0, 1.0, 3.0), 0.5, Vec3::new(0.6, 0.7, 1.0), 6.0, 0.0),
+            Light::distant(Vec3::new(0.6, -0.5, -0.8), Vec3::new(1.0, 0.95, 0.9), 2.0, 0.0),
+            Light::sphere(Vec3::new(-4.0, 1.0, 3.0), 0.5, Vec3::new(0.6, 0.7, 1.0), 4.0, 0.0),
         ],
         camera: Some(camera),
         frame,

@@ -135,7 +135,8 @@ pub fn shade(material: &Material, lights: &[Light], point: &ShadingPoint) -> Vec
                 let sin_e = (1.0 - t_e * t_e).max(0.0).sqrt();
                 let diffuse = material.diffuse * FRAC_1_PI * sin_l;
                 let cos_spec = (sin_l * sin_e - t_l * t_e).max(0.0);
-                let specular = material.specular * ((exponent + 2.0) / (2.0 * PI)) * cos_spec.powf(exponent) * sin_l;
+                // Kajiya-Kay's lobe, unnormalized as in the paper.
+                let specular = material.specular * cos_spec.powf(exponent) * sin_l;
                 out += e * (diffuse + specular);
             }
         }

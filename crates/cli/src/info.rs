@@ -1,0 +1,41 @@
+//! `streak info`.
+
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    scene: PathBuf,
+    /// Frame (time code) to evaluate at; default: the stage's start time code.
+    #[arg(long)]
+    frame: Option<f64>,
+}
+
+pub fn run(args: &InfoArgs) -> Result<(), String> {
+    let options = streak_usd::LoadOptions { frame: args.frame, camera: None };
+    let loaded = streak_usd::load(&args.scene, &options).map_err(|e| e.to_string())?;
+    let (scene, r) = (&loaded.scene, &loaded.report);
+    println!("scene       {}", args.scene.display());
+    println!("time codes  {} .. {} ({} per second), frame {}", r.start_time_code, r.end_time_code, scene.time_codes_per_second, scene.frame);
+    println!("prims       {}", r.prims);
+    println!("meshes      {} ({} triangles)", r.meshes, r.triangles);
+    println!("curves      {} ({} segments)", r.curves, r.curve_segments);
+    println!("triangles   {} rendered (meshes + ribbons)", scene.triangle_count());
+    println!("samples     {} distinct time samples", r.time_samples);
+    match &scene.camera {
+        Some(c) => println!(
+            "camera      {} (focal {} mm, aperture {} x {}, shutter {} .. {})",
+            c.path, c.focal_length, c.horizontal_aperture, c.vertical_aperture, c.shutter_open, c.shutter_close
+        ),
+        None => println!("camera      none (a framing camera will be used)"),
+    }
+    println!("lights      {}", if r.lights.is_empty() { "none".to_owned() } else { r.lights.join(", ") });
+    println!("materials   {}", if r.materials.is_empty() { "none".to_owned() } else { r.materials.join(", ") });
+    if let Some([w, h]) = scene.resolution {
+        println!("resolution  {w}x{h}");
+    }
+    for w in &r.warnings {
+        println!("warning     {w}");
+    }
+    Ok(())
+}

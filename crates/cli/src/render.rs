@@ -1,0 +1,215 @@
+//! `streak render`.
+
+use crate::image_io;
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use streak_render::{Filter, FilterKind, Level, RenderOptions, ShadeTime, ShadingMode};
+use streak_scene::Scene;
+
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// USD scene (.usda, .usdc, .usdz); omitted: the built-in fur ball.
+    scene: Option<PathBuf>,
+    /// Output EXR (RGBA, Z and cost layers, 32-bit float).
+    #[arg(short = 'o', long = "output", default_value = "streak.exr")]
+    output: PathBuf,
+    /// Also write an sRGB PNG preview of RGBA.
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// Resolution WxH (default: the scene's RenderSettings, else 640x480).
+    #[arg(long, value_parser = parse_resolution)]
+    res: Option<[u32; 2]>,
+    /// Frame (time code); default: the stage's start time code.
+    #[arg(long)]
+    frame: Option<f64>,
+    /// Camera prim path; default: the first camera, else a framing camera.
+    #[arg(long)]
+    camera: Option<String>,
+    /// Samples per pixel.
+    #[arg(long, default_value_t = 16)]
+    spp: u32,
+    /// Distinct moments at which triangles are instantiated (default: spp).
+    #[arg(long)]
+    time_slices: Option<u32>,
+    /// Bucket size in pixels.
+    #[arg(long = "bucket", default_value_t = 32)]
+    bucket: u32,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Shading mode.
+    #[arg(long, value_enum, default_value_t = Shading::Undersampled)]
+    shading: Shading,
+    /// Undersampling level: 0..=8 gives 1, 3, 6, 15, 45, 153, ... shading points per triangle.
+    #[arg(long, default_value_t = 2)]
+    level: u8,
+    /// When undersampled shading happens: open, center, close or a shutter fraction.
+    #[arg(long, default_value = "center", value_parser = parse_shade_time)]
+    shade_time: ShadeTime,
+    /// Render every prim at the frame time.
+    #[arg(long)]
+    no_motion: bool,
+    /// Seed of every random number.
+    #[arg(long, default_value_t = 0)]
+    seed: u32,
+    /// Reconstruction filter.
+    #[arg(long, value_enum, default_value_t = FilterArg::Box)]
+    filter: FilterArg,
+    /// Filter radius in pixels (default: 0.5 for box, 1.5 otherwise).
+    #[arg(long)]
+    filter_radius: Option<f32>,
+    /// Pixels a linearized vertex path may deviate from the exact one (0: exact).
+    #[arg(long, default_value_t = 0.1)]
+    motion_tolerance: f32,
+    /// Write render statistics as JSON.
+    #[arg(long)]
+    stats: Option<PathBuf>,
+    /// No progress bar or summary.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Shading {
+    Regular,
+    Undersampled,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum FilterArg {
+    Box,
+    Gaussian,
+    BlackmanHarris,
+}
+
+fn parse_resolution(s: &str) -> Result<[u32; 2], String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("expected WxH, got '{s}'"))?;
+    let w: u32 = w.trim().parse().map_err(|_| format!("bad width in '{s}'"))?;
+    let h: u32 = h.trim().parse().map_err(|_| format!("bad height in '{s}'"))?;
+    if w == 0 || h == 0 {
+        return Err(format!("resolution must be positive, got '{s}'"));
+    }
+    Ok([w, h])
+}
+
+fn parse_shade_time(s: &str) -> Result<ShadeTime, String> {
+    match s {
+        "open" => Ok(ShadeTime::Open),
+        "center" | "centre" => Ok(ShadeTime::Center),
+        "close" => Ok(ShadeTime::Close),
+        _ => match s.parse::<f32>() {
+            Ok(f) if (0.0..=1.0).contains(&f) => Ok(ShadeTime::Fraction(f)),
+            _ => Err(format!("expected open, center, close or a fraction in [0, 1], got '{s}'")),
+        },
+    }
+}
+
+/// Loads the scene named on the command line, or the built-in one.
+pub fn load_scene(path: Option<&Path>, frame: Option<f64>, camera: Option<&str>) -> Result<Scene, String> {
+    match path {
+        Some(path) => {
+            let options = streak_usd::LoadOptions { frame, camera: camera.map(str::to_owned) };
+            streak_usd::load(path, &options).map(|l| l.scene).map_err(|e| e.to_string())
+        }
+        None => {
+            let mut scene = streak_scene::builtin::fur_ball();
+            if let Some(f) = frame {
+                scene.frame = f;
+            }
+            if let Some(c) = camera {
+                if scene.camera.as_ref().is_none_or(|cam| cam.path != c) {
+                    return Err(format!("{}: no camera '{c}' (it has /Camera)", scene.source));
+                }
+            }
+            Ok(scene)
+        }
+    }
+}
+
+pub fn run(args: &RenderArgs) -> Result<(), String> {
+    let start = Instant::now();
+    let scene = load_scene(args.scene.as_deref(), args.frame, args.camera.as_deref())?;
+    let load_seconds = start.elapsed().as_secs_f64();
+
+    let [width, height] = args.res.or(scene.resolution).unwrap_or([640, 480]);
+    let level = Level::new(args.level).ok_or_else(|| format!("--level {} is above the maximum of 8", args.level))?;
+    let kind = match args.filter {
+        FilterArg::Box => FilterKind::Box,
+        FilterArg::Gaussian => FilterKind::Gaussian,
+        FilterArg::BlackmanHarris => FilterKind::BlackmanHarris,
+    };
+    let radius = args.filter_radius.unwrap_or(if matches!(kind, FilterKind::Box) { 0.5 } else { 1.5 });
+    let filter = Filter::new(kind, radius).ok_or_else(|| format!("--filter-radius {radius} must be in (0, 8]"))?;
+    let options = RenderOptions {
+        width,
+        height,
+        spp: args.spp,
+        time_slices: args.time_slices.unwrap_or(args.spp),
+        bucket_size: args.bucket,
+        threads: args.threads,
+        shading: match args.shading {
+            Shading::Regular => ShadingMode::Regular,
+            Shading::Undersampled => ShadingMode::Undersampled,
+        },
+        level,
+        shade_time: args.shade_time,
+        motion: !args.no_motion,
+        seed: args.seed,
+        filter,
+        motion_tolerance: args.motion_tolerance,
+    };
+
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+        bar.set_style(
+            ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {pos}/{len} buckets {elapsed}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        bar.set_message(format!("rendering {}", scene.source));
+        bar
+    };
+    let progress = |done: usize, total: usize| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    };
+    let mut output = streak_render::render(&scene, &options, &progress).map_err(|e| format!("{}: {e}", scene.source))?;
+    bar.finish_and_clear();
+
+    output.stats.seconds.load = load_seconds;
+    let write_start = Instant::now();
+    image_io::write_exr(&args.output, &output.film)?;
+    if let Some(png) = &args.png {
+        image_io::write_png(png, &output.film)?;
+    }
+    output.stats.seconds.total = start.elapsed().as_secs_f64();
+    if let Some(path) = &args.stats {
+        std::fs::write(path, output.stats.to_json()).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    if !args.quiet {
+        let s = &output.stats;
+        eprintln!(
+            "{}: {}x{} {} spp, {} slices, {} level {}: {} triangles, {} instances, {} shader evaluations; \
+             load {:.2}s prepare {:.2}s render {:.2}s write {:.2}s",
+            args.output.display(),
+            s.resolution[0],
+            s.resolution[1],
+            s.spp,
+            s.time_slices,
+            s.shading,
+            s.level,
+            s.triangles,
+            s.triangle_instances,
+            s.shading_samples,
+            s.seconds.load,
+            s.seconds.prepare,
+            s.seconds.render,
+            write_start.elapsed().as_secs_f64(),
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,367 @@
+//! Per-frame preparation: the moments of the shutter, each mesh at each of them,
+//! pre-linearized vertex paths, and motion-bounds binning of triangles to buckets.
+
+use crate::RenderOptions;
+use glam::{Mat3, Mat4, Vec2, Vec3};
+use streak_raster::{BucketGrid, Projection, sampling};
+use streak_scene::{Camera, Mesh, Scene};
+use streak_trajectory::PointEvaluator;
+
+/// One mesh at one moment.
+#[derive(Debug, Clone)]
+pub(crate) struct MeshFrame<'s> {
+    pub points: PointEvaluator<'s>,
+    pub normals: Option<PointEvaluator<'s>>,
+    pub tangents: Option<PointEvaluator<'s>>,
+    pub world_from_object: Mat4,
+    /// Inverse transpose of the upper 3x3, for normals.
+    pub normal_from_object: Mat3,
+    pub camera_from_object: Mat4,
+    /// The eye, in world space, at this moment.
+    pub eye: Vec3,
+}
+
+impl<'s> MeshFrame<'s> {
+    fn new(mesh: &'s Mesh, camera: &Camera, frame: f64, camera_time: f64) -> Self {
+        // `motion:blurScale` scales the prim's own motion about the frame.
+        let time = frame + (camera_time - frame) * f64::from(mesh.blur_scale);
+        let world_from_camera = camera.world_from_camera.eval(camera_time);
+        let world_from_object = mesh.world_from_object.eval(time);
+        let m3 = Mat3::from_mat4(world_from_object);
+        let normal_from_object = if m3.determinant().abs() > f32::MIN_POSITIVE { m3.inverse().transpose() } else { m3 };
+        Self {
+            points: mesh.points.evaluator(time),
+            normals: mesh.normals.as_ref().map(|n| n.evaluator(time)),
+            tangents: mesh.tangents.as_ref().map(|t| t.evaluator(time)),
+            world_from_object,
+            normal_from_object,
+            camera_from_object: world_from_camera.inverse() * world_from_object,
+            eye: world_from_camera.transform_point3(Vec3::ZERO),
+        }
+    }
+}
+
+/// A triangle of the scene: its mesh and the mesh's vertex indices.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Triangle {
+    pub mesh: u32,
+    pub vertices: [u32; 3],
+}
+
+/// A knot of a linearized raster-space path: slice index and position (x, y, depth).
+#[derive(Debug, Clone, Copy)]
+struct Knot {
+    slice: u32,
+    position: Vec3,
+}
+
+/// Everything the buckets share.
+#[derive(Debug)]
+pub(crate) struct Prepared<'s> {
+    pub scene: &'s Scene,
+    pub projection: Projection,
+    pub grid: BucketGrid,
+    slices: u32,
+    /// `frames[mesh][slice]`.
+    pub frames: Vec<Vec<MeshFrame<'s>>>,
+    /// `shade_frames[mesh]`: each mesh at the undersampled shading moment.
+    pub shade_frames: Vec<MeshFrame<'s>>,
+    pub triangles: Vec<Triangle>,
+    /// First global vertex of each mesh.
+    vertex_offset: Vec<u32>,
+    /// Whether each mesh's vertex paths are linearized.
+    linear: Vec<bool>,
+    /// Per global vertex, its knots are `knots[knot_start[v]..knot_start[v + 1]]`.
+    knot_start: Vec<u32>,
+    knots: Vec<Knot>,
+    /// Triangle ids per bucket, ascending.
+    pub bins: Vec<Vec<u32>>,
+}
+
+impl<'s> Prepared<'s> {
+    pub fn new(scene: &'s Scene, options: &RenderOptions) -> Self {
+        let camera = scene.camera.clone().unwrap_or_else(|| scene.framing_camera());
+        let projection = Projection::new(
+            options.width,
+            options.height,
+            camera.focal_length,
+            camera.horizontal_aperture,
+            camera.clipping_range,
+        );
+        let motion = options.motion && scene.motion_blur;
+        // Without motion every slice would be the same moment: one slice gives the
+        // identical image (sample positions do not depend on the slice count).
+        let slices = if motion { options.time_slices } else { 1 };
+        let camera_time = |u: f32| if motion { camera.shutter_time(scene.frame, f64::from(u)) } else { scene.frame };
+        let frames: Vec<Vec<MeshFrame<'s>>> = scene
+            .meshes
+            .iter()
+            .map(|m| {
+                (0..slices)
+                    .map(|k| MeshFrame::new(m, &camera, scene.frame, camera_time(sampling::slice_time(k, slices))))
+                    .collect()
+            })
+            .collect();
+        let shade_time = camera_time(options.shade_time.fraction());
+        let shade_frames = scene.meshes.iter().map(|m| MeshFrame::new(m, &camera, scene.frame, shade_time)).collect();
+
+        let mut triangles = Vec::with_capacity(scene.triangle_count());
+        let mut vertex_offset = Vec::with_capacity(scene.meshes.len());
+        let mut total_vertices = 0u32;
+        for (mi, m) in scene.meshes.iter().enumerate() {
+            vertex_offset.push(total_vertices);
+            total_vertices += m.points.len() as u32;
+            triangles.extend(m.triangles.iter().map(|&vertices| Triangle { mesh: mi as u32, vertices }));
+        }
+
+        let grid = BucketGrid::new(options.width, options.height, options.bucket_size);
+        let mut prepared = Self {
+            scene,
+            projection,
+            grid,
+            slices,
+            frames,
+            shade_frames,
+            triangles,
+            vertex_offset,
+            linear: vec![false; scene.meshes.len()],
+            knot_start: Vec::new(),
+            knots: Vec::new(),
+            bins: vec![Vec::new(); grid.len()],
+        };
+        let bounds = prepared.linearize_and_bound(options.motion_tolerance);
+        prepared.bin(&bounds, options.filter.radius);
+        prepared
+    }
+
+    pub fn slices(&self) -> u32 {
+        self.slices
+    }
+
+    /// Raster position and depth of vertex `v` of `mesh` at slice `k`, exactly.
+    #[inline]
+    fn exact_position(&self, mesh: usize, v: u32, k: u32) -> Option<Vec3> {
+        let f = &self.frames[mesh][k as usize];
+        self.projection.project(f.camera_from_object.transform_point3(f.points.eval(v as usize)))
+    }
+
+    /// Raster position and depth of vertex `v` of `mesh` at slice `k`, as rendered.
+    #[inline]
+    pub fn position(&self, mesh: usize, v: u32, k: u32) -> Option<Vec3> {
+        if !self.linear[mesh] {
+            return self.exact_position(mesh, v, k);
+        }
+        let g = (self.vertex_offset[mesh] + v) as usize;
+        let knots = &self.knots[self.knot_start[g] as usize..self.knot_start[g + 1] as usize];
+        let mut a = knots[0];
+        for &b in &knots[1..] {
+            if k <= b.slice {
+                let s = (k - a.slice) as f32 / (b.slice - a.slice) as f32;
+                return Some(a.position.lerp(b.position, s));
+            }
+            a = b;
+        }
+        Some(a.position)
+    }
+
+    /// Evaluates every vertex at every slice; fits linear paths where the tolerance
+    /// allows; returns each global vertex's raster bounds over the shutter (as
+    /// rendered), or an empty box when it is never in front of the camera.
+    fn linearize_and_bound(&mut self, tolerance: f32) -> Vec<(Vec2, Vec2)> {
+        let empty = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
+        let mut bounds = Vec::with_capacity(*self.vertex_offset.last().unwrap_or(&0) as usize);
+        let mut knot_start = Vec::new();
+        let mut knots = Vec::new();
+        let mut path: Vec<Vec3> = Vec::with_capacity(self.slices as usize);
+        for (mi, mesh) in self.scene.meshes.iter().enumerate() {
+            let mesh_knots = knots.len();
+            let mesh_starts = knot_start.len();
+            let mut linear = tolerance > 0.0;
+            for v in 0..mesh.points.len() as u32 {
+                path.clear();
+                let mut b = empty;
+                let mut valid = true;
+                for k in 0..self.slices {
+                    match self.exact_position(mi, v, k) {
+                        Some(p) => {
+                            b = (b.0.min(p.truncate()), b.1.max(p.truncate()));
+                            path.push(p);
+                        }
+                        None => valid = false,
+                    }
+                }
+                bounds.push(b);
+                if linear && valid {
+                    knot_start.push(knots.len() as u32);
+                    fit_path(&path, tolerance, &self.projection, &mut knots);
+                } else {
+                    // A vertex that leaves the visible depth range: keep this mesh exact.
+                    linear = false;
+                }
+            }
+            if linear {
+                self.linear[mi] = true;
+                // Rendered positions are the polyline's: bound those.
+                let first = self.vertex_offset[mi] as usize;
+                for v in 0..mesh.points.len() {
+                    let end = knot_start.get(mesh_starts + v + 1).map_or(knots.len(), |&e| e as usize);
+                    let mut b = empty;
+                    for kn in &knots[knot_start[mesh_starts + v] as usize..end] {
+                        b = (b.0.min(kn.position.truncate()), b.1.max(kn.position.truncate()));
+                    }
+                    bounds[first + v] = b;
+                }
+            } else {
+                knots.truncate(mesh_knots);
+                knot_start.truncate(mesh_starts);
+                // Exact meshes keep empty knot ranges so global indexing still works.
+                knot_start.extend(std::iter::repeat_n(mesh_knots as u32, mesh.points.len()));
+            }
+        }
+        knot_start.push(knots.len() as u32);
+        self.knot_start = knot_start;
+        self.knots = knots;
+        bounds
+    }
+
+    /// Hands each triangle to every bucket its motion bounds (grown by the filter
+    /// radius) overlap.
+    fn bin(&mut self, vertex_bounds: &[(Vec2, Vec2)], filter_radius: f32) {
+        for (t, tri) in self.triangles.iter().enumerate() {
+            let base = self.vertex_offset[tri.mesh as usize] as usize;
+            let mut lo = Vec2::splat(f32::INFINITY);
+            let mut hi = Vec2::splat(f32::NEG_INFINITY);
+            for &v in &tri.vertices {
+                let (a, b) = vertex_bounds[base + v as usize];
+                lo = lo.min(a);
+                hi = hi.max(b);
+            }
+            if !(lo.x <= hi.x && lo.y <= hi.y) {
+                continue;
+            }
+            // Samples lie within half a pixel... the filter reaches `radius` further.
+            let reach = filter_radius.max(0.5);
+            let Some((cols, rows)) = self.grid.overlapping(lo - reach, hi + reach) else { continue };
+            for r in rows {
+                for c in cols.clone() {
+                    self.bins[(r * self.grid.columns() + c) as usize].push(t as u32);
+                }
+            }
+        }
+    }
+
+    pub fn linearized_vertices(&self) -> u64 {
+        let mut n = 0;
+        for (mi, m) in self.scene.meshes.iter().enumerate() {
+            if self.linear[mi] {
+                n += m.points.len() as u64;
+            }
+        }
+        n
+    }
+
+    pub fn linear_segments(&self) -> u64 {
+        self.knots.len() as u64 - self.linearized_vertices()
+    }
+}
+
+/// Greedy fit of the fewest knots (a subset of the slice samples, first and last
+/// included) such that every slice position is within `tolerance` pixels of the
+/// polyline: laterally in raster space, and in depth measured as the lateral
+/// distance it would cover at that depth.
+fn fit_path(path: &[Vec3], tolerance: f32, projection: &Projection, out: &mut Vec<Knot>) {
+    let n = path.len();
+    out.push(Knot { slice: 0, position: path[0] });
+    if n == 1 {
+        return;
+    }
+    let fits = |a: usize, b: usize| -> bool {
+        (a + 1..b).all(|k| {
+            let s = (k - a) as f32 / (b - a) as f32;
+            let q = path[a].lerp(path[b], s);
+            let d = q - path[k];
+            let lateral = d.truncate().length();
+            let depth = d.z.abs() * projection.pixels_per_unit(path[k].z);
+            lateral.max(depth) <= tolerance
+        })
+    };
+    let mut a = 0;
+    while a + 1 < n {
+        // Gallop to a failing end, then bisect for the last good one.
+        let mut good = a + 1;
+        let mut step = 1;
+        let mut bad = n;
+        while good + step < n {
+            if fits(a, good + step) {
+                good += step;
+                step *= 2;
+            } else {
+                bad = good + step;
+                break;
+            }
+        }
+        if bad == n && good + 1 < n && fits(a, n - 1) {
+            good = n - 1;
+        }
+        let (mut lo, mut hi) = (good, bad.min(n));
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            if fits(a, mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        out.push(Knot { slice: lo as u32, position: path[lo] });
+        a = lo;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn projection() -> Projection {
+        Projection::new(100, 100, 50.0, 50.0, [0.1, 1000.0])
+    }
+
+    fn check(path: &[Vec3], tolerance: f32) -> Vec<Knot> {
+        let mut knots = Vec::new();
+        fit_path(path, tolerance, &projection(), &mut knots);
+        assert_eq!(knots[0].slice, 0);
+        assert_eq!(knots.last().map(|k| k.slice as usize), Some(path.len() - 1));
+        for w in knots.windows(2) {
+            for k in w[0].slice..=w[1].slice {
+                let s = (k - w[0].slice) as f32 / (w[1].slice - w[0].slice) as f32;
+                let d = w[0].position.lerp(w[1].position, s) - path[k as usize];
+                assert!(d.truncate().length() <= tolerance + 1e-4, "slice {k} off by {d}");
+            }
+        }
+        knots
+    }
+
+    #[test]
+    fn a_straight_path_needs_one_segment() {
+        let path: Vec<Vec3> = (0..64).map(|k| Vec3::new(k as f32 * 0.7, 3.0, 10.0)).collect();
+        assert_eq!(check(&path, 0.1).len(), 2);
+    }
+
+    #[test]
+    fn a_circle_needs_more_segments_for_a_tighter_tolerance() {
+        let path: Vec<Vec3> = (0..64)
+            .map(|k| {
+                let a = k as f32 / 63.0 * 3.0;
+                Vec3::new(50.0 + 20.0 * a.cos(), 50.0 + 20.0 * a.sin(), 10.0)
+            })
+            .collect();
+        let coarse = check(&path, 1.0).len();
+        let fine = check(&path, 0.05).len();
+        assert!(fine > coarse && coarse > 2, "{coarse} vs {fine}");
+        assert!(fine < 64);
+    }
+
+    #[test]
+    fn a_single_slice_is_one_knot() {
+        assert_eq!(check(&[Vec3::new(1.0, 2.0, 3.0)], 0.1).len(), 1);
+    }
+}

@@ -1,0 +1,92 @@
+//! Render statistics (the `--stats` contract).
+
+use crate::RenderOptions;
+use crate::bucket::BucketStats;
+use crate::prepare::Prepared;
+use streak_scene::Scene;
+
+/// Wall-clock seconds per phase.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct Seconds {
+    pub load: f64,
+    pub prepare: f64,
+    pub render: f64,
+    pub total: f64,
+}
+
+/// What a render did. Counts are exact and independent of the thread count.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
+pub struct Stats {
+    pub resolution: [u32; 2],
+    pub spp: u32,
+    pub time_slices: u32,
+    pub buckets: usize,
+    pub triangles: usize,
+    /// (triangle, bucket) pairs handed to buckets by the motion-bounds binning.
+    pub bucket_triangles: u64,
+    /// Triangle x time-slice setups made (after culling).
+    pub triangle_instances: u64,
+    /// Instances skipped because their bounds at that slice miss the bucket.
+    pub culled_instances: u64,
+    /// Instances that a renderer without motion-bounds binning would build:
+    /// triangles x slices x buckets.
+    pub unculled_instances: u64,
+    pub sample_tests: u64,
+    /// Samples of the image's pixels that see a triangle.
+    pub visible_samples: u64,
+    /// Shader evaluations.
+    pub shading_samples: u64,
+    pub cache_peak_bytes: usize,
+    /// Vertices whose path was linearized, and the linear segments they use.
+    pub linearized_vertices: u64,
+    pub linear_segments: u64,
+    pub shading: &'static str,
+    pub level: u8,
+    pub seconds: Seconds,
+}
+
+impl Stats {
+    pub(crate) fn collect(
+        scene: &Scene,
+        options: &RenderOptions,
+        prepared: &Prepared<'_>,
+        buckets: &[BucketStats],
+        prepare: f64,
+        render: f64,
+    ) -> Self {
+        let mut s = Self {
+            resolution: [options.width, options.height],
+            spp: options.spp,
+            time_slices: prepared.slices(),
+            buckets: buckets.len(),
+            triangles: scene.triangle_count(),
+            unculled_instances: scene.triangle_count() as u64 * u64::from(prepared.slices()) * buckets.len() as u64,
+            linearized_vertices: prepared.linearized_vertices(),
+            linear_segments: prepared.linear_segments(),
+            shading: match options.shading {
+                crate::ShadingMode::Regular => "regular",
+                crate::ShadingMode::Undersampled => "undersampled",
+            },
+            level: options.level.get(),
+            seconds: Seconds { load: 0.0, prepare, render, total: prepare + render },
+            ..Self::default()
+        };
+        for b in buckets {
+            s.bucket_triangles += b.triangles;
+            s.triangle_instances += b.instances;
+            s.culled_instances += b.culled;
+            s.sample_tests += b.sample_tests;
+            s.visible_samples += b.visible_samples;
+            s.shading_samples += b.shading_samples;
+            s.cache_peak_bytes = s.cache_peak_bytes.max(b.cache_bytes);
+        }
+        s
+    }
+
+    /// The stats as pretty JSON (the `--stats` file): every field of the contract.
+    #[must_use]
+    pub fn to_json(&self) -> String {
+        // Serializing plain numbers and strings cannot fail.
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+}
