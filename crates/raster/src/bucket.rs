@@ -112,7 +112,11 @@ impl BucketGrid {
     /// The range of bucket columns and rows overlapping the raster-space box
     /// `[min, max]` (inclusive), or `None` when it misses the image.
     #[must_use]
-    pub fn overlapping(&self, min: glam::Vec2, max: glam::Vec2) -> Option<(std::ops::Range<u32>, std::ops::Range<u32>)> {
+    pub fn overlapping(
+        &self,
+        min: glam::Vec2,
+        max: glam::Vec2,
+    ) -> Option<(std::ops::Range<u32>, std::ops::Range<u32>)> {
         if !(min.x < self.width as f32 && min.y < self.height as f32 && max.x >= 0.0 && max.y >= 0.0) {
             return None;
         }

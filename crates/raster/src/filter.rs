@@ -50,17 +50,14 @@ impl Filter {
     #[inline]
     fn eval_1d(&self, d: f32) -> f32 {
         let r = self.radius;
+        if self.kind == FilterKind::Box {
+            // Half-open, [-r, r), like a pixel: a sample on a pixel border belongs to
+            // exactly one pixel.
+            return if -r <= d && d < r { 1.0 } else { 0.0 };
+        }
         let d = d.abs();
         match self.kind {
-            // Half-open on the far side so that a sample on a pixel border belongs to
-            // exactly one pixel.
-            FilterKind::Box => {
-                if d < r {
-                    1.0
-                } else {
-                    0.0
-                }
-            }
+            FilterKind::Box => 1.0,
             FilterKind::Gaussian => {
                 if d >= r {
                     return 0.0;
@@ -98,6 +95,7 @@ mod tests {
         assert_eq!(b.margin(), 0);
         assert_eq!(b.eval(0.49, -0.49), 1.0);
         assert_eq!(b.eval(0.5, 0.0), 0.0);
+        assert_eq!(b.eval(-0.5, 0.0), 1.0);
         assert!(Filter::new(FilterKind::Box, f32::NAN).is_none());
     }
 }

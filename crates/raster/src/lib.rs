@@ -32,8 +32,8 @@
 mod bucket;
 mod film;
 mod filter;
-pub mod sampling;
 mod samples;
+pub mod sampling;
 mod setup;
 
 pub use bucket::{Bucket, BucketGrid, Rect};

@@ -158,7 +158,8 @@ mod tests {
     fn top_left_rule_on_a_square() {
         let a = TriangleSetup::new([v(0.0, 0.0), v(4.0, 0.0), v(4.0, 4.0)]).expect("valid");
         let b = TriangleSetup::new([v(0.0, 0.0), v(4.0, 4.0), v(0.0, 4.0)]).expect("valid");
-        let covered = |x: f32, y: f32| a.test(to_fixed(x), to_fixed(y)).is_some() || b.test(to_fixed(x), to_fixed(y)).is_some();
+        let covered =
+            |x: f32, y: f32| a.test(to_fixed(x), to_fixed(y)).is_some() || b.test(to_fixed(x), to_fixed(y)).is_some();
         assert!(covered(2.0, 0.0), "top edge included");
         assert!(covered(0.0, 2.0), "left edge included");
         assert!(!covered(2.0, 4.0), "bottom edge excluded");

@@ -217,7 +217,14 @@ fn shade_at(prepared: &Prepared<'_>, frame: &MeshFrame<'_>, mesh: u32, vertices:
 }
 
 /// Undersampled shading of a triangle's subdivision nodes.
-fn shade_nodes(prepared: &Prepared<'_>, frame: &MeshFrame<'_>, mesh: u32, vertices: [u32; 3], nodes: &[Vec3], out: &mut [Vec3]) {
+fn shade_nodes(
+    prepared: &Prepared<'_>,
+    frame: &MeshFrame<'_>,
+    mesh: u32,
+    vertices: [u32; 3],
+    nodes: &[Vec3],
+    out: &mut [Vec3],
+) {
     let c = corners(frame, vertices);
     let m = material(prepared, mesh);
     for (node, o) in nodes.iter().zip(out.iter_mut()) {

@@ -150,7 +150,11 @@ pub struct Output {
 /// # Errors
 /// Invalid options (zero resolution, spp or slices), an invalid scene, or a thread
 /// pool that cannot start.
-pub fn render(scene: &Scene, options: &RenderOptions, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Output, RenderError> {
+pub fn render(
+    scene: &Scene,
+    options: &RenderOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Output, RenderError> {
     let start = Instant::now();
     check_options(options)?;
     scene.validate()?;
@@ -159,7 +163,8 @@ pub fn render(scene: &Scene, options: &RenderOptions, progress: &(dyn Fn(usize, 
 
     let render_start = Instant::now();
     let threads = options.threads.unwrap_or(0);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|_| RenderError::Threads(threads))?;
+    let pool =
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|_| RenderError::Threads(threads))?;
     let (film, bucket_stats) = pool.install(|| bucket::render_buckets(&prepared, options, progress));
     let render_seconds = render_start.elapsed().as_secs_f64();
 

@@ -1,0 +1,103 @@
+//! A mesh that tiles a region covers each of its samples exactly once.
+
+use glam::Vec3;
+use proptest::prelude::*;
+use streak_raster::{Rect, SampleSet, TriangleSetup, Visibility};
+
+/// A jittered `n x n` grid of vertices over `[0, size]^2` (jitter below 0.3 cells, so
+/// every quad stays convex and either diagonal splits it; border vertices stay on
+/// the border), split into triangles along randomly chosen diagonals.
+fn jittered_mesh(n: usize, size: f32, jitter: &[(f32, f32)], flips: &[bool]) -> Vec<[Vec3; 3]> {
+    let step = size / n as f32;
+    let vertex = |i: usize, j: usize| {
+        let (mut x, mut y) = (i as f32 * step, j as f32 * step);
+        let (jx, jy) = jitter[j * (n + 1) + i];
+        if i != 0 && i != n {
+            x += jx * step * 0.3;
+        }
+        if j != 0 && j != n {
+            y += jy * step * 0.3;
+        }
+        Vec3::new(x, y, 1.0 + 0.1 * (i + j) as f32)
+    };
+    let mut tris = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let (a, b, c, d) = (vertex(i, j), vertex(i + 1, j), vertex(i + 1, j + 1), vertex(i, j + 1));
+            if flips[j * n + i] {
+                tris.push([a, b, c]);
+                tris.push([a, c, d]);
+            } else {
+                tris.push([a, b, d]);
+                tris.push([b, c, d]);
+            }
+        }
+    }
+    tris
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn jittered_meshes_cover_every_sample_exactly_once(
+        n in 2usize..7,
+        jitter in proptest::collection::vec((-1.0f32..1.0, -1.0f32..1.0), 64),
+        flips in proptest::collection::vec(any::<bool>(), 49),
+        reverse in any::<bool>(),
+        seed in any::<u32>(),
+    ) {
+        let size = 12.0;
+        let tris = jittered_mesh(n, size, &jitter, &flips);
+        let region = Rect { x0: 0, y0: 0, x1: size as i32, y1: size as i32 };
+        let mut samples = SampleSet::default();
+        samples.generate(region, 16, 1, seed);
+        let mut hits = vec![0u32; samples.len()];
+        let mut tests = vec![0u32; region.area()];
+        for (t, tri) in tris.iter().enumerate() {
+            let tri = if reverse { [tri[0], tri[2], tri[1]] } else { *tri };
+            let setup = TriangleSetup::new(tri).expect("jittered triangles are not degenerate");
+            let mut vis = Visibility::default();
+            vis.reset(samples.len());
+            samples.rasterize(&setup, 0, t as u32, &mut vis, &mut tests);
+            for (i, h) in hits.iter_mut().enumerate() {
+                *h += u32::from(vis.is_hit(i));
+            }
+        }
+        // Samples on the region's right and bottom borders belong to no triangle of
+        // this mesh (top-left rule); everything else exactly once.
+        for (i, &h) in hits.iter().enumerate() {
+            let [x, y] = samples.position(i);
+            prop_assert!(h <= 1, "sample {i} at ({x}, {y}) covered {h} times");
+            if x > 0.0 && y > 0.0 && x < size && y < size {
+                prop_assert_eq!(h, 1, "sample {} at ({}, {}) not covered", i, x, y);
+            }
+        }
+    }
+
+    #[test]
+    fn vertices_on_sample_positions_still_tile(seed in any::<u32>()) {
+        // Vertices snapped onto the sample grid (1/256 px): many samples lie exactly
+        // on edges and vertices.
+        let mut samples = SampleSet::default();
+        let region = Rect { x0: 0, y0: 0, x1: 4, y1: 4 };
+        samples.generate(region, 64, 1, seed);
+        let p: Vec<[f32; 2]> = (0..samples.len()).map(|i| samples.position(i)).collect();
+        let centre = Vec3::new(p[7][0], p[7][1], 1.0);
+        let corners = [Vec3::new(0.0, 0.0, 1.0), Vec3::new(4.0, 0.0, 1.0), Vec3::new(4.0, 4.0, 1.0), Vec3::new(0.0, 4.0, 1.0)];
+        let mut hits = vec![0u32; samples.len()];
+        let mut tests = vec![0u32; region.area()];
+        for k in 0..4 {
+            let setup = TriangleSetup::new([centre, corners[k], corners[(k + 1) % 4]]).expect("fan triangle");
+            let mut vis = Visibility::default();
+            vis.reset(samples.len());
+            samples.rasterize(&setup, 0, k as u32, &mut vis, &mut tests);
+            for (i, h) in hits.iter_mut().enumerate() {
+                *h += u32::from(vis.is_hit(i));
+            }
+        }
+        for (i, &h) in hits.iter().enumerate() {
+            prop_assert_eq!(h, 1, "sample {} at {:?}", i, p[i]);
+        }
+    }
+}

@@ -1,0 +1,77 @@
+//! The image depends on the scene and options, never on threads or bucket order.
+
+mod common;
+use common::*;
+use streak_render::{Filter, FilterKind, ShadingMode};
+
+fn fur(width: u32, height: u32) -> (streak_scene::Scene, streak_render::RenderOptions) {
+    let mut o = options(width, height);
+    o.spp = 8;
+    o.time_slices = 8;
+    (streak_scene::builtin::fur_ball(), o)
+}
+
+#[test]
+fn one_thread_and_many_give_identical_pixels() {
+    let (s, mut o) = fur(96, 72);
+    for shading in [ShadingMode::Regular, ShadingMode::Undersampled] {
+        o.shading = shading;
+        o.threads = Some(1);
+        let one = run(&s, &o);
+        for threads in [2, 3, 7] {
+            o.threads = Some(threads);
+            let many = run(&s, &o);
+            assert!(one.film.rgba == many.film.rgba, "{shading:?}: {threads} threads differ");
+            assert!(one.film.depth == many.film.depth);
+            assert!(one.film.sample_tests == many.film.sample_tests);
+            assert_eq!(one.stats.shading_samples, many.stats.shading_samples);
+            assert_eq!(one.stats.sample_tests, many.stats.sample_tests);
+        }
+        assert!(one.stats.visible_samples > 1000);
+    }
+}
+
+#[test]
+fn a_wide_filter_leaves_no_seams_between_buckets() {
+    // Regular shading does not depend on the cache scope, so bucket size must not
+    // change a single pixel, even with a filter reaching into neighbouring buckets.
+    let (s, mut o) = fur(96, 72);
+    o.shading = ShadingMode::Regular;
+    for kind in [FilterKind::Gaussian, FilterKind::BlackmanHarris] {
+        o.filter = Filter::new(kind, 2.0).expect("valid filter");
+        o.bucket_size = 8;
+        let small = run(&s, &o);
+        o.bucket_size = 64;
+        let large = run(&s, &o);
+        let differing = small.film.rgba.iter().zip(&large.film.rgba).filter(|(a, b)| a != b).count();
+        assert_eq!(differing, 0, "{kind:?}: {differing} pixels differ between bucket 8 and 64");
+        assert_eq!(small.stats.visible_samples, large.stats.visible_samples);
+    }
+}
+
+#[test]
+fn undersampled_visibility_does_not_depend_on_bucket_size() {
+    let (s, mut o) = fur(64, 48);
+    o.bucket_size = 8;
+    let small = run(&s, &o);
+    o.bucket_size = 32;
+    let large = run(&s, &o);
+    assert_eq!(small.stats.visible_samples, large.stats.visible_samples);
+    assert!(small.film.depth == large.film.depth);
+    let alpha = |o: &streak_render::Output| o.film.rgba.iter().map(|p| p[3]).collect::<Vec<_>>();
+    assert!(alpha(&small) == alpha(&large));
+    // More buckets: every triangle is shaded once per bucket it is visible in.
+    assert!(small.stats.shading_samples > large.stats.shading_samples);
+}
+
+#[test]
+fn the_seed_changes_the_samples() {
+    let (s, mut o) = fur(48, 36);
+    let a = run(&s, &o);
+    o.seed = 1;
+    let b = run(&s, &o);
+    assert!(a.film.rgba != b.film.rgba);
+    o.seed = 0;
+    let c = run(&s, &o);
+    assert!(a.film.rgba == c.film.rgba);
+}

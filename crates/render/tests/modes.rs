@@ -1,0 +1,111 @@
+//! Regular against undersampled shading, and the undersampling counts.
+
+mod common;
+use common::*;
+use glam::Vec3;
+use streak_render::{Level, ShadingMode};
+use streak_scene::{Light, Material, PointSamples};
+
+fn lit_triangle() -> streak_scene::Scene {
+    let points =
+        PointSamples::fixed(vec![Vec3::new(-2.0, -2.0, 0.0), Vec3::new(2.5, -1.5, 0.0), Vec3::new(-1.0, 2.5, 0.0)]);
+    let m = Material {
+        diffuse: Vec3::new(0.8, 0.6, 0.4),
+        specular: Vec3::splat(0.2),
+        roughness: 0.5,
+        ..Material::default()
+    };
+    let light = Light::sphere(Vec3::new(1.0, 1.0, 4.0), 0.2, Vec3::ONE, 40.0, 0.0);
+    scene(vec![mesh(points, vec![[0, 1, 2]], 0)], vec![m], vec![light])
+}
+
+#[test]
+fn static_lit_triangle_agrees_between_modes() {
+    let s = lit_triangle();
+    let mut o = options(64, 64);
+    o.shading = ShadingMode::Regular;
+    let regular = run(&s, &o);
+    o.shading = ShadingMode::Undersampled;
+    o.level = Level::new(4).expect("valid level");
+    let under = run(&s, &o);
+    let p = psnr(&regular, &under);
+    assert!(p > 30.0, "PSNR {p:.2} dB");
+    // Same visibility: identical coverage and sample counts.
+    assert_eq!(regular.stats.visible_samples, under.stats.visible_samples);
+    for (a, b) in regular.film.rgba.iter().zip(&under.film.rgba) {
+        assert_eq!(a[3], b[3]);
+    }
+    // Lit where the triangle is, black elsewhere.
+    let centre = regular.film.rgba[32 * 64 + 28];
+    assert!(centre[0] > 0.05 && centre[3] == 1.0, "{centre:?}");
+    assert_eq!(regular.film.rgba[0], [0.0; 4]);
+}
+
+#[test]
+fn one_triangle_in_one_bucket_costs_the_level_node_count() {
+    let s = lit_triangle();
+    for (level, nodes) in [(0u8, 1u64), (1, 3), (2, 6), (3, 15), (4, 45), (5, 153)] {
+        let mut o = options(64, 64);
+        o.bucket_size = 64;
+        o.level = Level::new(level).expect("valid level");
+        let out = run(&s, &o);
+        assert_eq!(out.stats.buckets, 1);
+        assert_eq!(out.stats.shading_samples, nodes, "level {level}");
+    }
+}
+
+#[test]
+fn level_zero_is_flat() {
+    let s = lit_triangle();
+    let mut o = options(64, 64);
+    o.bucket_size = 64;
+    o.level = Level::ZERO;
+    let out = run(&s, &o);
+    let full: Vec<[f32; 4]> = out.film.rgba.iter().copied().filter(|p| p[3] == 1.0).collect();
+    assert!(full.len() > 100);
+    let distinct: std::collections::BTreeSet<[u32; 4]> = full.iter().map(|p| p.map(f32::to_bits)).collect();
+    assert_eq!(
+        distinct.len(),
+        1,
+        "interior pixels differ at level 0: {:?}",
+        distinct.iter().take(3).collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn smaller_buckets_mean_a_smaller_cache() {
+    let s = streak_scene::builtin::fur_ball();
+    let mut o = options(160, 120);
+    o.spp = 4;
+    o.time_slices = 4;
+    o.bucket_size = 64;
+    let big = run(&s, &o).stats.cache_peak_bytes;
+    o.bucket_size = 16;
+    let small = run(&s, &o).stats.cache_peak_bytes;
+    assert!(small < big && small > 0, "{small} vs {big}");
+}
+
+#[test]
+fn regular_shading_sees_a_highlight_move_undersampled_does_not() {
+    // A quad sweeping under a small light: regular shading changes along the streak
+    // as the lighting does; undersampled shading at the centre of the shutter keeps
+    // one colour per triangle along the whole streak at level 0.
+    let (p, t) = square(Vec3::ZERO, 0.5);
+    let mut m = mesh(PointSamples::fixed(p), t, 0);
+    m.world_from_object = translate_x(-2.0, 2.0);
+    let light = Light::sphere(Vec3::new(-2.0, 0.0, 1.0), 0.1, Vec3::ONE, 50.0, 0.0);
+    let s = scene(vec![m], vec![Material { diffuse: Vec3::ONE, ..Material::default() }], vec![light]);
+    let mut o = options(64, 64);
+    o.shading = ShadingMode::Regular;
+    let regular = run(&s, &o);
+    o.shading = ShadingMode::Undersampled;
+    o.level = Level::ZERO;
+    let under = run(&s, &o);
+    let row = 32 * 64;
+    // Colour without coverage (the streak covers each pixel a quarter of the shutter).
+    let unpremultiplied = |p: [f32; 4]| if p[3] > 0.0 { p[0] / p[3] } else { 0.0 };
+    let left = |out: &streak_render::Output| unpremultiplied(out.film.rgba[row + 14]);
+    let right = |out: &streak_render::Output| unpremultiplied(out.film.rgba[row + 50]);
+    assert!(left(&regular) > 2.0 * right(&regular), "{} vs {}", left(&regular), right(&regular));
+    assert!((left(&under) - right(&under)).abs() < 0.25 * left(&under).max(right(&under)));
+}
