@@ -1,4 +1,78 @@
-use criterion::{Criterion, criterion_group, criterion_main};
-fn bench(_c: &mut Criterion) {}
+//! Rasterizer throughput on near-pixel-sized triangles, like hair.
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use glam::Vec3;
+use std::hint::black_box;
+use streak_raster::{Rect, SampleSet, TriangleSetup, Visibility, sampling};
+
+/// Thin, short ribbon-like triangles scattered over a 32x32 bucket: about one pixel
+/// wide and a few long, at fixed pseudo-random places.
+fn hair_triangles(count: u32) -> Vec<[Vec3; 3]> {
+    (0..count)
+        .map(|i| {
+            let r = |d| sampling::unit(sampling::hash(7, [i, 0], 0, d));
+            let base = Vec3::new(1.0 + 30.0 * r(0), 1.0 + 30.0 * r(1), 5.0 + r(2));
+            let angle = std::f32::consts::TAU * r(3);
+            let along = Vec3::new(angle.cos(), angle.sin(), 0.0) * (1.0 + 3.0 * r(4));
+            let across = Vec3::new(-angle.sin(), angle.cos(), 0.0) * 0.8;
+            [base, base + along, base + across]
+        })
+        .collect()
+}
+
+fn bench(c: &mut Criterion) {
+    let tris = hair_triangles(4096);
+    let region = Rect { x0: 0, y0: 0, x1: 32, y1: 32 };
+
+    let mut group = c.benchmark_group("raster_setup");
+    group.throughput(Throughput::Elements(tris.len() as u64));
+    group.bench_function("hair_triangles", |b| {
+        b.iter(|| {
+            let mut n = 0u32;
+            for t in &tris {
+                n += u32::from(TriangleSetup::new(black_box(*t)).is_some());
+            }
+            n
+        });
+    });
+    group.finish();
+
+    let mut group = c.benchmark_group("raster_sample_tests");
+    for spp in [16u32, 64] {
+        let mut samples = SampleSet::default();
+        samples.generate(region, spp, spp, 1);
+        let setups: Vec<TriangleSetup> = tris.iter().filter_map(|t| TriangleSetup::new(*t)).collect();
+        let mut visibility = Visibility::default();
+        let mut tests = vec![0u32; region.area()];
+        // Count the sample tests one pass makes, for the throughput.
+        visibility.reset(samples.len());
+        let per_pass: u64 = setups
+            .iter()
+            .enumerate()
+            .map(|(i, s)| samples.rasterize(s, i as u32 % spp, i as u32, &mut visibility, &mut tests))
+            .sum();
+        group.throughput(Throughput::Elements(per_pass));
+        group.bench_with_input(BenchmarkId::new("hair_spp", spp), &spp, |b, &spp| {
+            b.iter(|| {
+                visibility.reset(samples.len());
+                let mut n = 0;
+                for (i, s) in setups.iter().enumerate() {
+                    n += samples.rasterize(s, i as u32 % spp, i as u32, &mut visibility, &mut tests);
+                }
+                n
+            });
+        });
+    }
+    group.finish();
+
+    let mut group = c.benchmark_group("raster_samples");
+    group.throughput(Throughput::Elements(32 * 32 * 16));
+    group.bench_function("generate_32x32_16spp", |b| {
+        let mut samples = SampleSet::default();
+        b.iter(|| samples.generate(black_box(region), 16, 16, 3));
+    });
+    group.finish();
+}
+
 criterion_group!(benches, bench);
 criterion_main!(benches);

@@ -44,11 +44,11 @@ impl SampleSet {
         let mut pixel_samples: Vec<(u16, i32, i32)> = Vec::with_capacity(spp as usize);
         for py in region.y0..region.y1 {
             for px in region.x0..region.x1 {
-                let pixel = [px as u32, py as u32];
+                let pattern = sampling::PixelPattern::new(seed, [px as u32, py as u32], spp);
                 pixel_samples.clear();
                 for s in 0..spp {
-                    let [fx, fy] = sampling::position(seed, pixel, s, spp);
-                    let k = sampling::slice(seed, pixel, s, spp, slices) as u16;
+                    let [fx, fy] = pattern.position(s);
+                    let k = pattern.slice(s, slices) as u16;
                     let sx = (px as f32 + fx) * SUBPIXEL_SCALE;
                     let sy = (py as f32 + fy) * SUBPIXEL_SCALE;
                     pixel_samples.push((k, sx as i32, sy as i32));
@@ -160,12 +160,15 @@ impl SampleSet {
                 let range = self.slice_samples(p, slice);
                 tests_per_pixel[p] += range.len() as u32;
                 tests += range.len() as u64;
-                for i in range {
-                    if let Some(hit) = setup.test(i64::from(self.x[i]), i64::from(self.y[i])) {
-                        if hit.depth < visibility.depth[i] {
-                            visibility.depth[i] = hit.depth;
-                            visibility.triangle[i] = triangle;
-                            visibility.barycentrics[i] = hit.barycentrics;
+                let xs = &self.x[range.clone()];
+                let ys = &self.y[range.clone()];
+                let depth = &mut visibility.depth[range.clone()];
+                for (j, (&x, &y)) in xs.iter().zip(ys).enumerate() {
+                    if let Some(hit) = setup.test(i64::from(x), i64::from(y)) {
+                        if hit.depth < depth[j] {
+                            depth[j] = hit.depth;
+                            visibility.triangle[range.start + j] = triangle;
+                            visibility.barycentrics[range.start + j] = hit.barycentrics;
                         }
                     }
                 }

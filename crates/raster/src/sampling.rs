@@ -92,40 +92,95 @@ pub fn permute(index: u32, len: u32, key: u32) -> u32 {
     (i.wrapping_add(key)) % len
 }
 
+/// The sample pattern of one pixel: the per-pixel keys are hashed once, each sample
+/// then costs a few mixes and permutations.
+#[derive(Debug, Clone, Copy)]
+pub struct PixelPattern {
+    n: u32,
+    columns: u32,
+    rows: u32,
+    position_key: u32,
+    time_key: u32,
+    /// `hash(seed, pixel, 0, 0)`: per-sample streams mix the sample index and the
+    /// dimension into it.
+    pixel_key: u32,
+}
+
+impl PixelPattern {
+    /// The pattern of `n` samples in `pixel`.
+    #[must_use]
+    pub fn new(seed: u32, pixel: [u32; 2], n: u32) -> Self {
+        let n = n.max(1);
+        let columns = ((n as f32).sqrt() as u32).max(1);
+        Self {
+            n,
+            columns,
+            rows: n.div_ceil(columns),
+            position_key: hash(seed, pixel, 0, dim::POSITION),
+            time_key: hash(seed, pixel, 0, dim::TIME),
+            pixel_key: hash(seed, pixel, 0, 0),
+        }
+    }
+
+    /// The random stream of (sample, dimension) in this pixel.
+    #[inline]
+    fn stream(&self, s: u32, dimension: u32) -> u32 {
+        mix(mix(self.pixel_key ^ s) ^ dimension.wrapping_add(0x632b_e5ab))
+    }
+
+    /// Position of sample `s` inside the pixel, in [0, 1)^2: correlated
+    /// multi-jittered, stratified on the `columns x rows` grid and in both 1D
+    /// projections.
+    #[inline]
+    #[must_use]
+    pub fn position(&self, s: u32) -> [f32; 2] {
+        let (m, rows) = (self.columns, self.rows);
+        let s = permute(s, self.n, self.position_key);
+        let (col, row) = (s % m, s / m);
+        let sx = permute(col, m, self.position_key ^ 0xa511_e9b3);
+        let sy = permute(row, rows, self.position_key ^ 0x63d8_3595);
+        let jx = unit(self.stream(s, dim::POSITION_JITTER_X));
+        let jy = unit(self.stream(s, dim::POSITION_JITTER_Y));
+        let x = (col as f32 + (sy as f32 + jx) / rows as f32) / m as f32;
+        let y = (row as f32 + (sx as f32 + jy) / m as f32) / rows as f32;
+        [x.min(0.999_999), y.min(0.999_999)]
+    }
+
+    /// Shutter fraction of sample `s`: one sample per time stratum, strata permuted
+    /// per pixel.
+    #[inline]
+    #[must_use]
+    pub fn time(&self, s: u32) -> f32 {
+        let stratum = permute(s, self.n, self.time_key);
+        let j = unit(self.stream(s, dim::TIME_JITTER));
+        ((stratum as f32 + j) / self.n as f32).min(0.999_999)
+    }
+
+    /// The time slice (of `slices`) of sample `s`.
+    #[inline]
+    #[must_use]
+    pub fn slice(&self, s: u32, slices: u32) -> u32 {
+        let slices = slices.max(1);
+        ((self.time(s) * slices as f32) as u32).min(slices - 1)
+    }
+}
+
 /// Position of sample `s` of `n` inside pixel `pixel`, in [0, 1)^2.
 #[must_use]
 pub fn position(seed: u32, pixel: [u32; 2], s: u32, n: u32) -> [f32; 2] {
-    let n = n.max(1);
-    let m = (n as f32).sqrt() as u32;
-    let m = m.max(1);
-    let rows = n.div_ceil(m);
-    let key = hash(seed, pixel, 0, dim::POSITION);
-    let s = permute(s, n, key);
-    let (col, row) = (s % m, s / m);
-    let sx = permute(col, m, key ^ 0xa511_e9b3);
-    let sy = permute(row, rows, key ^ 0x63d8_3595);
-    let jx = unit(hash(seed, pixel, s, dim::POSITION_JITTER_X));
-    let jy = unit(hash(seed, pixel, s, dim::POSITION_JITTER_Y));
-    let x = (col as f32 + (sy as f32 + jx) / rows as f32) / m as f32;
-    let y = (row as f32 + (sx as f32 + jy) / m as f32) / rows as f32;
-    [x.min(0.999_999), y.min(0.999_999)]
+    PixelPattern::new(seed, pixel, n).position(s)
 }
 
-/// Shutter fraction of sample `s` of `n` in `pixel`: one sample per time stratum,
-/// strata permuted per pixel.
+/// Shutter fraction of sample `s` of `n` in `pixel`.
 #[must_use]
 pub fn time(seed: u32, pixel: [u32; 2], s: u32, n: u32) -> f32 {
-    let n = n.max(1);
-    let stratum = permute(s, n, hash(seed, pixel, 0, dim::TIME));
-    let j = unit(hash(seed, pixel, s, dim::TIME_JITTER));
-    ((stratum as f32 + j) / n as f32).min(0.999_999)
+    PixelPattern::new(seed, pixel, n).time(s)
 }
 
 /// The time slice (of `slices`) that sample `s` of `n` in `pixel` belongs to.
 #[must_use]
 pub fn slice(seed: u32, pixel: [u32; 2], s: u32, n: u32, slices: u32) -> u32 {
-    let slices = slices.max(1);
-    ((time(seed, pixel, s, n) * slices as f32) as u32).min(slices - 1)
+    PixelPattern::new(seed, pixel, n).slice(s, slices)
 }
 
 /// The moment (shutter fraction) of slice `k` of `slices`: the slice's centre.

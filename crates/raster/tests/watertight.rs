@@ -83,7 +83,13 @@ proptest! {
         let region = Rect { x0: 0, y0: 0, x1: 4, y1: 4 };
         samples.generate(region, 64, 1, seed);
         let p: Vec<[f32; 2]> = (0..samples.len()).map(|i| samples.position(i)).collect();
-        let centre = Vec3::new(p[7][0], p[7][1], 1.0);
+        // The fan's centre sits exactly on the sample nearest the middle.
+        let middle = p.iter().min_by(|a, b| {
+            let d = |q: &[f32; 2]| (q[0] - 2.0).abs() + (q[1] - 2.0).abs();
+            d(a).total_cmp(&d(b))
+        });
+        let middle = middle.copied().unwrap_or([2.0, 2.0]);
+        let centre = Vec3::new(middle[0], middle[1], 1.0);
         let corners = [Vec3::new(0.0, 0.0, 1.0), Vec3::new(4.0, 0.0, 1.0), Vec3::new(4.0, 4.0, 1.0), Vec3::new(0.0, 4.0, 1.0)];
         let mut hits = vec![0u32; samples.len()];
         let mut tests = vec![0u32; region.area()];
