@@ -41,32 +41,34 @@ impl SampleSet {
         self.y.reserve(n);
         self.slice.reserve(n);
         self.slice_start.reserve(region.area() * (slices as usize + 1));
-        let mut pixel_samples: Vec<(u16, i32, i32)> = Vec::with_capacity(spp as usize);
+        let mut pattern_samples: Vec<([f32; 2], f32)> = Vec::with_capacity(spp as usize);
+        let mut counts = vec![0u16; slices as usize + 1];
         for py in region.y0..region.y1 {
             for px in region.x0..region.x1 {
                 let pattern = sampling::PixelPattern::new(seed, [px as u32, py as u32], spp);
-                pixel_samples.clear();
-                for s in 0..spp {
-                    let [fx, fy] = pattern.position(s);
-                    let k = pattern.slice(s, slices) as u16;
-                    let sx = (px as f32 + fx) * SUBPIXEL_SCALE;
-                    let sy = (py as f32 + fy) * SUBPIXEL_SCALE;
-                    pixel_samples.push((k, sx as i32, sy as i32));
+                pattern_samples.clear();
+                pattern.all(&mut pattern_samples);
+                // Counting sort by slice (stable: sample order within a slice).
+                counts.fill(0);
+                let slice_of = |t: f32| ((t * slices as f32) as u32).min(slices - 1) as usize;
+                for &(_, t) in &pattern_samples {
+                    counts[slice_of(t) + 1] += 1;
                 }
-                pixel_samples.sort_unstable();
-                let mut k = 0u32;
-                for (i, &(sk, sx, sy)) in pixel_samples.iter().enumerate() {
-                    while k <= u32::from(sk) {
-                        self.slice_start.push(i as u16);
-                        k += 1;
-                    }
-                    self.x.push(sx);
-                    self.y.push(sy);
-                    self.slice.push(sk);
+                for k in 0..slices as usize {
+                    counts[k + 1] += counts[k];
                 }
-                while k <= slices {
-                    self.slice_start.push(spp as u16);
-                    k += 1;
+                self.slice_start.extend_from_slice(&counts);
+                let first = self.x.len();
+                self.x.resize(first + spp as usize, 0);
+                self.y.resize(first + spp as usize, 0);
+                self.slice.resize(first + spp as usize, 0);
+                for &([fx, fy], t) in &pattern_samples {
+                    let k = slice_of(t);
+                    let i = first + counts[k] as usize;
+                    counts[k] += 1;
+                    self.x[i] = ((px as f32 + fx) * SUBPIXEL_SCALE) as i32;
+                    self.y[i] = ((py as f32 + fy) * SUBPIXEL_SCALE) as i32;
+                    self.slice[i] = k as u16;
                 }
             }
         }

@@ -146,6 +146,37 @@ impl PixelPattern {
         [x.min(0.999_999), y.min(0.999_999)]
     }
 
+    /// Every sample's position and shutter fraction, in sample order, into `out`
+    /// (the same values as [`Self::position`] and [`Self::time`], with the column
+    /// and row permutations computed once per pixel instead of once per sample).
+    pub fn all(&self, out: &mut Vec<([f32; 2], f32)>) {
+        let (m, rows) = (self.columns, self.rows);
+        let mut column_perm = [0u32; 64];
+        let mut row_perm = [0u32; 64];
+        if m > 64 || rows > 64 {
+            out.extend((0..self.n).map(|s| (self.position(s), self.time(s))));
+            return;
+        }
+        for c in 0..m {
+            column_perm[c as usize] = permute(c, m, self.position_key ^ 0xa511_e9b3);
+        }
+        for r in 0..rows {
+            row_perm[r as usize] = permute(r, rows, self.position_key ^ 0x63d8_3595);
+        }
+        let (inv_m, inv_rows, inv_n) = (1.0 / m as f32, 1.0 / rows as f32, 1.0 / self.n as f32);
+        for s in 0..self.n {
+            let p = permute(s, self.n, self.position_key);
+            let (col, row) = (p % m, p / m);
+            let jx = unit(self.stream(p, dim::POSITION_JITTER_X));
+            let jy = unit(self.stream(p, dim::POSITION_JITTER_Y));
+            let x = (col as f32 + (row_perm[row as usize] as f32 + jx) * inv_rows) * inv_m;
+            let y = (row as f32 + (column_perm[col as usize] as f32 + jy) * inv_m) * inv_rows;
+            let stratum = permute(s, self.n, self.time_key);
+            let t = (stratum as f32 + unit(self.stream(s, dim::TIME_JITTER))) * inv_n;
+            out.push(([x.min(0.999_999), y.min(0.999_999)], t.min(0.999_999)));
+        }
+    }
+
     /// Shutter fraction of sample `s`: one sample per time stratum, strata permuted
     /// per pixel.
     #[inline]
@@ -234,6 +265,20 @@ mod tests {
                 hit[slice(1, pixel, s, 16, 16) as usize] += 1;
             }
             assert!(hit.iter().all(|&c| c == 1), "{pixel:?}: {hit:?}");
+        }
+    }
+
+    #[test]
+    fn the_batch_pattern_equals_the_per_sample_one() {
+        for n in [1u32, 3, 16, 17, 64] {
+            let pattern = PixelPattern::new(5, [8, 2], n);
+            let mut all = Vec::new();
+            pattern.all(&mut all);
+            for (s, (p, t)) in all.iter().enumerate() {
+                let (q, u) = (pattern.position(s as u32), pattern.time(s as u32));
+                assert!((p[0] - q[0]).abs() < 1e-6 && (p[1] - q[1]).abs() < 1e-6, "n {n} sample {s}");
+                assert!((t - u).abs() < 1e-6);
+            }
         }
     }
 
