@@ -166,12 +166,12 @@ impl SampleSet {
                 let ys = &self.y[range.clone()];
                 let depth = &mut visibility.depth[range.clone()];
                 for (j, (&x, &y)) in xs.iter().zip(ys).enumerate() {
-                    if let Some(hit) = setup.test(i64::from(x), i64::from(y)) {
-                        if hit.depth < depth[j] {
-                            depth[j] = hit.depth;
-                            visibility.triangle[range.start + j] = triangle;
-                            visibility.barycentrics[range.start + j] = hit.barycentrics;
-                        }
+                    if let Some(hit) = setup.test(i64::from(x), i64::from(y))
+                        && hit.depth < depth[j]
+                    {
+                        depth[j] = hit.depth;
+                        visibility.triangle[range.start + j] = triangle;
+                        visibility.barycentrics[range.start + j] = hit.barycentrics;
                     }
                 }
             }

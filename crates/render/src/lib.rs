@@ -189,10 +189,10 @@ fn check_options(o: &RenderOptions) -> Result<(), RenderError> {
     if !(o.motion_tolerance.is_finite() && o.motion_tolerance >= 0.0) {
         return bad("motion tolerance must be finite and >= 0");
     }
-    if let ShadeTime::Fraction(f) = o.shade_time {
-        if !(0.0..=1.0).contains(&f) {
-            return bad("shade time fraction must be in [0, 1]");
-        }
+    if let ShadeTime::Fraction(f) = o.shade_time
+        && !(0.0..=1.0).contains(&f)
+    {
+        return bad("shade time fraction must be in [0, 1]");
     }
     if o.threads == Some(0) {
         return bad("threads must be at least 1");

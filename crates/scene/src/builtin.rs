@@ -22,10 +22,7 @@ pub fn fur_ball() -> Scene {
             ],
             inverse: false,
         },
-        AnimatedOp {
-            samples: vec![(0.0, XformOp::RotateY(-40.0)), (2.0, XformOp::RotateY(40.0))],
-            inverse: false,
-        },
+        AnimatedOp { samples: vec![(0.0, XformOp::RotateY(-40.0)), (2.0, XformOp::RotateY(40.0))], inverse: false },
     ]);
 
     let (sphere_points, sphere_triangles) = uv_sphere(1.0, 48, 24);
@@ -52,7 +49,8 @@ pub fn fur_ball() -> Scene {
         let phi = std::f32::consts::TAU * v;
         let n = Vec3::new(r * phi.cos(), z, r * phi.sin());
         let length = 0.22 + 0.12 * unit_float(h as u32, 2);
-        let droop = Vec3::new(0.0, -0.35, 0.0) + 0.2 * (Vec3::new(unit_float(h as u32, 3), 0.0, unit_float(h as u32, 4)) - 0.5);
+        let droop =
+            Vec3::new(0.0, -0.35, 0.0) + 0.2 * (Vec3::new(unit_float(h as u32, 3), 0.0, unit_float(h as u32, 4)) - 0.5);
         for s in 0..=segments {
             let t = s as f32 / segments as f32;
             points.push(n * (1.0 + length * t) + droop * (length * t * t));
@@ -75,17 +73,19 @@ pub fn fur_ball() -> Scene {
     camera.clipping_range = [0.1, 100.0];
     // The ribbons face the camera as it stands at the frame.
     let eye = camera.world_from_camera.eval(frame).transform_point3(Vec3::ZERO);
-    let hair = match hair.to_ribbons(eye, frame) {
-        Ok(mesh) => Some(mesh),
-        // Cannot happen: counts and widths are built consistently above.
-        Err(_) => None,
-    };
+    // Cannot fail: counts and widths are built consistently above.
+    let hair = hair.to_ribbons(eye, frame).ok();
 
     Scene {
         source: "<built-in fur ball>".into(),
         meshes: std::iter::once(body).chain(hair).collect(),
         materials: vec![
-            Material { diffuse: Vec3::new(0.35, 0.22, 0.12), specular: Vec3::splat(0.04), roughness: 0.6, ..Material::default() },
+            Material {
+                diffuse: Vec3::new(0.35, 0.22, 0.12),
+                specular: Vec3::splat(0.04),
+                roughness: 0.6,
+                ..Material::default()
+            },
             Material {
                 model: Model::Hair,
                 diffuse: Vec3::new(0.55, 0.33, 0.16),

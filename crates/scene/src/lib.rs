@@ -80,11 +80,7 @@ impl Mesh {
         for (name, attr) in [("normals", &self.normals), ("tangents", &self.tangents)] {
             if let Some(a) = attr {
                 if a.len() != n {
-                    return Err(SceneError::invalid(
-                        &self.path,
-                        name,
-                        format!("{} values for {n} points", a.len()),
-                    ));
+                    return Err(SceneError::invalid(&self.path, name, format!("{} values for {n} points", a.len())));
                 }
                 check_finite(&self.path, name, a)?;
             }
