@@ -36,7 +36,12 @@ pub fn difference(a: &[[f32; 3]], b: &[[f32; 3]]) -> Difference {
     }
     let n = (a.len() * 3).max(1) as f64;
     let mse = se / n;
-    Difference { psnr_db: (mse > 0.0).then(|| 10.0 * (1.0 / mse).log10()), mse, mean_abs_error: ae / n, max_abs_error: max }
+    Difference {
+        psnr_db: (mse > 0.0).then(|| 10.0 * (1.0 / mse).log10()),
+        mse,
+        mean_abs_error: ae / n,
+        max_abs_error: max,
+    }
 }
 
 pub fn run(args: &CompareArgs) -> Result<(), String> {

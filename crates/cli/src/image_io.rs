@@ -50,7 +50,11 @@ pub struct RgbImage {
 pub fn read_rgb(path: &Path) -> std::result::Result<RgbImage, String> {
     let image = read_first_rgba_layer_from_file(
         path,
-        |resolution, _| RgbImage { width: resolution.width(), height: resolution.height(), rgb: vec![[0.0; 3]; resolution.area()] },
+        |resolution, _| RgbImage {
+            width: resolution.width(),
+            height: resolution.height(),
+            rgb: vec![[0.0; 3]; resolution.area()],
+        },
         |img: &mut RgbImage, position, (r, g, b, _a): (f32, f32, f32, f32)| {
             let i = position.y() * img.width + position.x();
             img.rgb[i] = [r, g, b];

@@ -16,7 +16,10 @@ pub fn run(args: &InfoArgs) -> Result<(), String> {
     let loaded = streak_usd::load(&args.scene, &options).map_err(|e| e.to_string())?;
     let (scene, r) = (&loaded.scene, &loaded.report);
     println!("scene       {}", args.scene.display());
-    println!("time codes  {} .. {} ({} per second), frame {}", r.start_time_code, r.end_time_code, scene.time_codes_per_second, scene.frame);
+    println!(
+        "time codes  {} .. {} ({} per second), frame {}",
+        r.start_time_code, r.end_time_code, scene.time_codes_per_second, scene.frame
+    );
     println!("prims       {}", r.prims);
     println!("meshes      {} ({} triangles)", r.meshes, r.triangles);
     println!("curves      {} ({} segments)", r.curves, r.curve_segments);

@@ -177,7 +177,8 @@ pub fn run(args: &RenderArgs) -> Result<(), String> {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     };
-    let mut output = streak_render::render(&scene, &options, &progress).map_err(|e| format!("{}: {e}", scene.source))?;
+    let mut output =
+        streak_render::render(&scene, &options, &progress).map_err(|e| format!("{}: {e}", scene.source))?;
     bar.finish_and_clear();
 
     output.stats.seconds.load = load_seconds;

@@ -22,6 +22,10 @@ pub struct SampleSet {
     slice: Vec<u16>,
     /// Per pixel, `slices + 1` offsets (relative to the pixel's first sample).
     slice_start: Vec<u16>,
+    /// Per pixel, the storage offset of each sample in sample-index order: filtering
+    /// sums in this order, so the image does not depend on how samples are grouped
+    /// into slices (zero motion renders exactly like no motion).
+    in_order: Vec<u16>,
 }
 
 impl SampleSet {
@@ -37,6 +41,8 @@ impl SampleSet {
         self.y.clear();
         self.slice.clear();
         self.slice_start.clear();
+        self.in_order.clear();
+        self.in_order.reserve(n);
         self.x.reserve(n);
         self.y.reserve(n);
         self.slice.reserve(n);
@@ -64,6 +70,7 @@ impl SampleSet {
                 self.slice.resize(first + spp as usize, 0);
                 for &([fx, fy], t) in &pattern_samples {
                     let k = slice_of(t);
+                    self.in_order.push(counts[k]);
                     let i = first + counts[k] as usize;
                     counts[k] += 1;
                     self.x[i] = ((px as f32 + fx) * SUBPIXEL_SCALE) as i32;
@@ -193,7 +200,10 @@ impl SampleSet {
                 let mut weight = 0.0f32;
                 for qy in (py - margin).max(r.y0)..=(py + margin).min(r.y1 - 1) {
                     for qx in (px - margin).max(r.x0)..=(px + margin).min(r.x1 - 1) {
-                        for i in self.pixel_samples(self.pixel_index(qx, qy)) {
+                        let q = self.pixel_index(qx, qy);
+                        let first = q * self.spp as usize;
+                        for &offset in &self.in_order[self.pixel_samples(q)] {
+                            let i = first + offset as usize;
                             let [sx, sy] = self.position(i);
                             let w = filter.eval(sx - cx, sy - cy);
                             if w != 0.0 {

@@ -56,7 +56,14 @@ fn zero_motion_renders_exactly_like_no_motion() {
     let mut o = options(48, 48);
     o.motion = false;
     let none = run(&lit, &o);
-    assert!(zero.film.rgba == none.film.rgba, "zero motion differs from no motion");
+    let differing: Vec<_> =
+        zero.film.rgba.iter().zip(&none.film.rgba).enumerate().filter(|(_, (a, b))| a != b).take(3).collect();
+    assert!(
+        differing.is_empty(),
+        "zero motion differs from no motion: {differing:?} {:?} {:?}",
+        zero.stats,
+        none.stats
+    );
     // And RenderSettings' disableMotionBlur does what --no-motion does.
     lit.motion_blur = false;
     assert!(run(&lit, &options(48, 48)).film.rgba == none.film.rgba);

@@ -52,7 +52,13 @@ pub struct Material {
 impl Default for Material {
     /// `UsdPreviewSurface`'s defaults: grey 0.18 diffuse, roughness 0.5, no emission.
     fn default() -> Self {
-        Self { model: Model::Surface, diffuse: Vec3::splat(0.18), specular: Vec3::ZERO, roughness: 0.5, emissive: Vec3::ZERO }
+        Self {
+            model: Model::Surface,
+            diffuse: Vec3::splat(0.18),
+            specular: Vec3::ZERO,
+            roughness: 0.5,
+            emissive: Vec3::ZERO,
+        }
     }
 }
 

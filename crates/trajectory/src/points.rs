@@ -68,6 +68,15 @@ impl PointSamples {
         for (k, p) in positions.iter().enumerate() {
             check_finite(k, p)?;
         }
+        // Samples that never change are no motion at all: keep one, so that zero
+        // motion evaluates to exactly the static positions (a weighted sum of equal
+        // samples may differ from them in the last bit).
+        let (spline, positions) = if positions.iter().all(|p| *p == positions[0]) {
+            let first = spline.times()[0];
+            (Spline::new(vec![first])?, positions.into_iter().take(1).collect())
+        } else {
+            (spline, positions)
+        };
         Ok(Self {
             spline,
             positions,

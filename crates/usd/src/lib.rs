@@ -1,1 +1,224 @@
-//! streak-usd
+//! USD stage → [`streak_scene::Scene`], read with [openusd] (pure Rust; `.usda`,
+//! `.usdc`, `.usdz`, with references, payloads, variants, inherits and instancing
+//! composed by openusd).
+//!
+//! [`load`] opens a stage, walks every active, loaded, defined prim (descending into
+//! instances as instance proxies), and returns plain data — openusd's `Stage` is not
+//! `Send`, so nothing of it escapes this call — together with a [`LoadReport`] of
+//! counts and warnings.
+//!
+//! # What is read
+//!
+//! - **Mesh**: `points` with all their time samples (a trajectory through every
+//!   sample); or one sample plus `velocities` / `accelerations` (units per second,
+//!   converted with the stage's `timeCodesPerSecond`). `faceVertexCounts` /
+//!   `faceVertexIndices` fan-triangulated, `holeIndices` skipped, faces with fewer than
+//!   three vertices skipped (with a warning), `orientation = "leftHanded"` flips the
+//!   winding. `normals` / `primvars:normals` with vertex or varying interpolation are
+//!   used as authored; otherwise (faceVarying, uniform, missing) smooth normals are
+//!   computed with [`streak_scene::vertex_normals`]. Subdivision surfaces are drawn as
+//!   their control mesh (a warning).
+//! - **BasisCurves**: `points` (time samples), `curveVertexCounts`, `widths`
+//!   (constant, per curve or per point; 0.01 with a warning when missing), turned into
+//!   camera-facing ribbons ([`streak_scene::Curves::to_ribbons`]) facing the chosen
+//!   camera's eye at the frame, or the eye of the camera the renderer will frame the
+//!   scene with when the stage has none. Cubic curves are drawn through their
+//!   control points (a warning). Curves shade as hair (Kajiya-Kay).
+//! - **Transforms**: every `xformOpOrder` op of the prim and its ancestors
+//!   (translate, scale, their X/Y/Z forms, rotateX/Y/Z, the six rotateXYZ orders,
+//!   orient, transform; `!invert!`; `!resetXformStack!`), each with its own time
+//!   samples, as [`streak_trajectory::AnimatedOp`]s composed root first into an
+//!   [`streak_trajectory::AnimatedTransform`]: op values are interpolated before the
+//!   ops are composed, so a sampled rotation sweeps an arc.
+//! - **Camera**: `focalLength`, `horizontalAperture`, `verticalAperture`,
+//!   `clippingRange`, `shutter:open`, `shutter:close` (frame-relative time codes;
+//!   USD's default shutter is 0, 0: no motion blur), at the frame, with their schema
+//!   fallbacks when unauthored. Chosen by [`LoadOptions::camera`], else the
+//!   RenderSettings prim's `camera`, else the first camera in namespace order, else
+//!   `None` (the renderer frames the scene).
+//! - **Lights**: `DistantLight` and `SphereLight`, `inputs:intensity`,
+//!   `inputs:exposure`, `inputs:color`, `inputs:radius` (the pre-21.02 un-prefixed
+//!   names as a fallback), at the frame, in world space: a distant light travels along
+//!   its world-space -Z. Unauthored intensity takes UsdLux's fallback (50000 for
+//!   DistantLight, 1 for SphereLight).
+//! - **Materials**: the nearest all-purpose `material:binding` on the prim or an
+//!   ancestor → Material → `outputs:surface` → `UsdPreviewSurface` `diffuseColor`,
+//!   `emissiveColor`, `roughness`, `specularColor` (in the metallic workflow without a
+//!   `specularColor`, `metallic` mixes a 4 % dielectric F0 towards the base colour).
+//!   Inputs connected to a texture use the texture's `inputs:fallback` (else the
+//!   schema default), with a warning. Index 0 of [`streak_scene::Scene::materials`] is the default
+//!   material for unbound prims; materials are shared by path.
+//! - `motion:blurScale` (inherited down namespace) → [`streak_scene::Mesh::blur_scale`];
+//!   the RenderSettings prim (`renderSettingsPrimPath`, else the first) gives
+//!   `resolution` and `disableMotionBlur`; `visibility = "invisible"` and
+//!   guide / proxy `purpose` prims are not rendered.
+//! - Other gprim and light types (Sphere, Cube, PointInstancer, RectLight, ...) are
+//!   skipped with a warning in [`LoadReport::warnings`], as are openusd's recoverable
+//!   composition errors (an unresolved reference, say).
+//!
+//! # Conventions
+//!
+//! Times are USD time codes throughout. The frame is [`LoadOptions::frame`], else the
+//! stage's `startTimeCode` (0 when unauthored). USD matrices multiply row vectors and
+//! are stored row by row; they are transposed into glam's column-vector matrices
+//! (`p' = M * p`), and the unit tests check every op kind against openusd's own
+//! `local_to_parent_transform`. Units are the stage's: `metersPerUnit` is not applied
+//! (the camera lives in the same units, and only the ratio of focal length to
+//! aperture matters). A `upAxis = "Z"` stage gets one extra root rotation (-90
+//! degrees about X) above every prim, camera and light, so world space is always +Y
+//! up: renders through the stage's camera are unchanged, and the renderer's default
+//! framing camera (+Y up, looking down -Z) sees the scene upright.
+//!
+//! # Errors
+//!
+//! Every problem with the input is an [`UsdError`] whose message is one line naming
+//! the file and, where known, the prim and attribute; nothing panics on bad input.
+//! openusd 0.6 does panic on some corrupt crate files (index out of bounds,
+//! `todo!()` for old versions), so the read runs under [`std::panic::catch_unwind`]
+//! and a panic becomes a [`UsdError::Parse`] (the process's panic hook still reports
+//! it on stderr, as for any panic). openusd also sizes buffers from counts in the
+//! file, and a failed allocation aborts rather than panics; so a root `.usdc` layer's
+//! table of contents, structural sections and every value's element count are first
+//! checked against the file's size. Not covered: crate layers reached through
+//! references, payloads or inside a `.usdz`, and deliberately deep nested
+//! dictionaries.
+//!
+//! Values read at the frame (camera, lights, widths, materials) between time samples
+//! follow openusd's interpolation, which holds rather than interpolates samples it
+//! parsed as integers (`90` in a `float` time sample of a `.usda`); points and xform
+//! ops are read sample by sample and interpolated by streak-trajectory.
+//!
+//! ```
+//! let dir = std::env::temp_dir().join(format!("streak-usd-doctest-{}", std::process::id()));
+//! std::fs::create_dir_all(&dir).unwrap();
+//! let file = dir.join("tri.usda");
+//! std::fs::write(&file, r#"#usda 1.0
+//! (startTimeCode = 1)
+//! def Mesh "Tri" {
+//!     point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]
+//!     int[] faceVertexCounts = [3]
+//!     int[] faceVertexIndices = [0, 1, 2]
+//!     double3 xformOp:translate.timeSamples = { 0: (0, 0, 0), 2: (2, 0, 0) }
+//!     uniform token[] xformOpOrder = ["xformOp:translate"]
+//! }
+//! "#).unwrap();
+//! let loaded = streak_usd::load(&file, &streak_usd::LoadOptions::default()).unwrap();
+//! assert_eq!(loaded.report.triangles, 1);
+//! assert_eq!(loaded.scene.frame, 1.0);
+//! let mesh = &loaded.scene.meshes[0];
+//! // Halfway through the translation at frame 1.
+//! let p = mesh.world_from_object.eval(1.0).transform_point3(glam::Vec3::ZERO);
+//! assert!((p.x - 1.0).abs() < 1e-6);
+//!
+//! // Bad input is an error naming the file, never a panic.
+//! std::fs::write(&file, "#usda 1.0\ndef Mesh {{{").unwrap();
+//! let err = streak_usd::load(&file, &Default::default()).unwrap_err();
+//! assert!(err.to_string().starts_with(&file.display().to_string()));
+//! std::fs::remove_dir_all(&dir).unwrap();
+//! ```
+//!
+//! [openusd]: https://crates.io/crates/openusd
+
+mod attr;
+mod crate_check;
+mod error;
+mod material;
+mod reader;
+mod values;
+mod xform;
+
+pub use error::UsdError;
+
+use std::path::Path;
+
+/// How to read a stage.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LoadOptions {
+    /// The frame (time code) to render; default: the stage's `startTimeCode`, else 0.
+    pub frame: Option<f64>,
+    /// Prim path of the camera to render through; default: the RenderSettings
+    /// camera, else the first camera, else none.
+    pub camera: Option<String>,
+}
+
+/// A loaded scene and what was found on the way.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Loaded {
+    pub scene: streak_scene::Scene,
+    pub report: LoadReport,
+}
+
+/// Counts and diagnostics from [`load`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LoadReport {
+    /// Composed prims visited (instance proxies included).
+    pub prims: usize,
+    /// Mesh prims loaded (visible ones with points and faces).
+    pub meshes: usize,
+    /// BasisCurves prims loaded.
+    pub curves: usize,
+    /// Triangles in the scene, curve ribbons included.
+    pub triangles: usize,
+    /// Linear segments of all curves (two ribbon triangles each).
+    pub curve_segments: usize,
+    /// Distinct time codes of authored time samples on points and xformOps.
+    pub time_samples: usize,
+    /// Every Camera prim, in namespace order.
+    pub cameras: Vec<String>,
+    /// Light prims loaded.
+    pub lights: Vec<String>,
+    /// Material prims bound and loaded, in the order first bound.
+    pub materials: Vec<String>,
+    pub start_time_code: f64,
+    pub end_time_code: f64,
+    /// Things skipped or approximated, one line each, e.g.
+    /// `/World/Ball: Sphere prims are not supported`.
+    pub warnings: Vec<String>,
+}
+
+/// Reads the USD file at `path` (`.usda`, `.usdc`, `.usdz`, or `.usd` of either
+/// encoding) into a scene for frame [`LoadOptions::frame`].
+///
+/// # Errors
+/// A missing or unreadable file ([`UsdError::Io`]), one that is not valid USD
+/// ([`UsdError::Parse`]), unusable prim data ([`UsdError::Invalid`]), data streak
+/// cannot draw ([`UsdError::Unsupported`]), or a [`LoadOptions::camera`] that is not a
+/// camera ([`UsdError::Camera`]). The message is one line naming the file.
+pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded, UsdError> {
+    let file = path.display().to_string();
+    let io = |source: std::io::Error| UsdError::Io { file: file.clone(), source };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if meta.is_dir() {
+        return Err(io(std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a directory, not a USD file")));
+    }
+    // Opening it ourselves first turns "permission denied" into an Io error rather
+    // than whatever the USD reader makes of it.
+    std::fs::File::open(path).map_err(io)?;
+    if meta.len() == 0 {
+        return Err(UsdError::Parse { file, message: "empty file (0 bytes), not a USD layer".into() });
+    }
+    let Some(stage_path) = path.to_str() else {
+        return Err(UsdError::Parse { file, message: "the path is not valid UTF-8, which openusd requires".into() });
+    };
+    // openusd is young and may panic on a corrupt file; that must not take the
+    // caller down. The stage lives and dies inside the closure, so no broken state
+    // can be observed after an unwind. A failed allocation aborts instead of
+    // panicking, so crate files are first checked for absurd sizes.
+    let read = std::panic::AssertUnwindSafe(|| {
+        if let Err(message) = crate_check::check(path) {
+            return Err(UsdError::Parse { file: file.clone(), message: format!("corrupt crate file: {message}") });
+        }
+        reader::read(stage_path, &file, options)
+    });
+    match std::panic::catch_unwind(read) {
+        Ok(result) => result,
+        Err(payload) => {
+            let what = payload
+                .downcast_ref::<&str>()
+                .map(|s| (*s).to_owned())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".to_owned());
+            Err(UsdError::Parse { file, message: error::one_line(&format!("the USD reader failed: {what}")) })
+        }
+    }
+}

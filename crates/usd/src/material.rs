@@ -1,0 +1,316 @@
+//! `material:binding` → `Material` → `UsdPreviewSurface` → [`Material`].
+
+use crate::attr::{Attr, Ctx};
+use crate::values;
+use glam::Vec3;
+use openusd::schemas::shade;
+use openusd::sdf::{self, Value};
+use openusd::usd::{Prim, SchemaBase, Stage};
+use std::collections::HashMap;
+use streak_scene::{Material, Model};
+
+/// How many connections an input is followed through before giving up (cycles).
+const MAX_HOPS: usize = 8;
+
+/// The scene's materials, deduplicated by (prim path, hair): index 0 is the default
+/// surface material for unbound meshes.
+#[derive(Debug)]
+pub(crate) struct Materials {
+    pub list: Vec<Material>,
+    /// Material prim paths in the order they were first bound.
+    pub paths: Vec<String>,
+    index: HashMap<(String, bool), usize>,
+}
+
+impl Materials {
+    pub fn new() -> Self {
+        Self { list: vec![Material::default()], paths: Vec::new(), index: HashMap::new() }
+    }
+
+    /// The material index for a gprim at `prim_path`: its nearest `material:binding`
+    /// (on the prim or an ancestor), or the default. Curves (`hair`) get the
+    /// Kajiya-Kay model, also when unbound.
+    pub fn bound(
+        &mut self,
+        ctx: &Ctx,
+        stage: &Stage,
+        prim_path: &sdf::Path,
+        frame: f64,
+        hair: bool,
+        warnings: &mut Vec<String>,
+    ) -> Result<usize, crate::UsdError> {
+        let target = binding(ctx, stage, prim_path)?;
+        let key = (target.as_ref().map(|p| p.as_str().to_owned()).unwrap_or_default(), hair);
+        if let Some(&i) = self.index.get(&key) {
+            return Ok(i);
+        }
+        let mut material = match &target {
+            Some(path) => read_material(ctx, stage, path, frame, warnings)?,
+            None => None,
+        };
+        if target.is_some() && material.is_none() && !hair {
+            // Bound to something unusable: share the default.
+            self.index.insert(key, 0);
+            return Ok(0);
+        }
+        if hair {
+            let m = material.get_or_insert_with(Material::default);
+            m.model = Model::Hair;
+        }
+        let Some(material) = material else {
+            return Ok(0);
+        };
+        if let Some(path) = &target
+            && !self.paths.iter().any(|p| p == path.as_str())
+        {
+            self.paths.push(path.as_str().to_owned());
+        }
+        self.list.push(material);
+        let i = self.list.len() - 1;
+        self.index.insert(key, i);
+        Ok(i)
+    }
+}
+
+/// The nearest all-purpose `material:binding` target on `prim` or an ancestor.
+/// (`bindMaterialAs = "strongerThanDescendants"`, collection bindings and purpose
+/// bindings are not read.)
+fn binding(ctx: &Ctx, stage: &Stage, prim: &sdf::Path) -> Result<Option<sdf::Path>, crate::UsdError> {
+    let mut path = Some(prim.clone());
+    while let Some(p) = path {
+        if p.is_abs_root() || p.is_empty() {
+            break;
+        }
+        let rel = stage.prim(p.clone()).relationship("material:binding");
+        let targets = rel.targets().map_err(|e| ctx.usd(p.as_str(), "material:binding", &e))?;
+        if let Some(t) = targets.into_iter().next() {
+            return Ok(Some(t.prim_path()));
+        }
+        path = p.parent();
+    }
+    Ok(None)
+}
+
+/// Reads a Material prim's UsdPreviewSurface; `None` (with a warning) when there is
+/// no usable one.
+fn read_material(
+    ctx: &Ctx,
+    stage: &Stage,
+    path: &sdf::Path,
+    frame: f64,
+    warnings: &mut Vec<String>,
+) -> Result<Option<Material>, crate::UsdError> {
+    let p = path.as_str();
+    let Some(material) = shade::Material::get(stage, path.clone()).map_err(|e| ctx.usd(p, "material:binding", &e))?
+    else {
+        warnings.push(format!("{p}: bound by material:binding but not a Material prim; using the default material"));
+        return Ok(None);
+    };
+    let Some(shader) = surface_shader(ctx, stage, &material)? else {
+        warnings.push(format!("{p}: outputs:surface is not connected to a shader; using the default material"));
+        return Ok(None);
+    };
+    let shader_path = shader.path().as_str().to_owned();
+    let id = shader.id().map_err(|e| ctx.usd(&shader_path, "info:id", &e))?;
+    if id.as_deref() != Some("UsdPreviewSurface") {
+        warnings.push(format!(
+            "{shader_path}: info:id {} is not UsdPreviewSurface; using the default material",
+            id.as_deref().unwrap_or("(none)")
+        ));
+        return Ok(None);
+    }
+    let prim = shader.prim().clone();
+    let defaults = Material::default();
+    let read = Inputs { ctx, stage, prim: &prim, path: &shader_path, frame };
+    let mut diffuse = read.color("diffuseColor", defaults.diffuse, warnings)?;
+    let emissive = read.color("emissiveColor", defaults.emissive, warnings)?;
+    let roughness = read.scalar("roughness", defaults.roughness, warnings)?.clamp(0.0, 1.0);
+    let specular_workflow = read.scalar("useSpecularWorkflow", 0.0, warnings)? != 0.0;
+    let specular_authored = read.is_authored("specularColor")?;
+    let mut specular = read.color("specularColor", defaults.specular, warnings)?;
+    if !specular_workflow && !specular_authored && read.is_authored("metallic")? {
+        // Metallic workflow: dielectric F0 of 4 %, tinted by the base colour as it
+        // becomes metal.
+        let metallic = read.scalar("metallic", 0.0, warnings)?.clamp(0.0, 1.0);
+        specular = Vec3::splat(0.04).lerp(diffuse, metallic);
+        diffuse *= 1.0 - metallic;
+    }
+    Ok(Some(Material { model: Model::Surface, diffuse, specular, roughness, emissive }))
+}
+
+/// The shader behind a Material's surface terminal: the universal `outputs:surface`,
+/// else a render-context one (`outputs:<context>:surface`, sorted), followed through
+/// NodeGraph outputs.
+fn surface_shader(
+    ctx: &Ctx,
+    stage: &Stage,
+    material: &shade::Material,
+) -> Result<Option<shade::Shader>, crate::UsdError> {
+    let path = material.path().as_str().to_owned();
+    let mut terminals = vec!["outputs:surface".to_owned()];
+    let mut contexts: Vec<String> = material
+        .prim()
+        .property_names()
+        .map_err(|e| ctx.usd(&path, "outputs:surface", &e))?
+        .into_iter()
+        .map(|t| t.as_str().to_owned())
+        .filter(|n| {
+            n.strip_prefix("outputs:")
+                .and_then(|rest| rest.strip_suffix(":surface"))
+                .is_some_and(|c| !c.is_empty() && !c.contains(':'))
+        })
+        .collect();
+    contexts.sort();
+    terminals.extend(contexts);
+    for terminal in terminals {
+        let mut attr = material.prim().attribute(terminal.as_str());
+        let mut attr_path = path.clone();
+        for _ in 0..MAX_HOPS {
+            let sources = attr.connections().map_err(|e| ctx.usd(&attr_path, &terminal, &e))?;
+            let Some(source) = sources.into_iter().next() else { break };
+            if let Some(shader) =
+                shade::Shader::get(stage, source.prim_path()).map_err(|e| ctx.usd(source.as_str(), "info:id", &e))?
+            {
+                return Ok(Some(shader));
+            }
+            attr_path = source.as_str().to_owned();
+            attr = stage.attribute(source);
+        }
+    }
+    Ok(None)
+}
+
+/// A shader's `inputs:*`, read at the frame, following connections.
+struct Inputs<'a> {
+    ctx: &'a Ctx,
+    stage: &'a Stage,
+    prim: &'a Prim,
+    path: &'a str,
+    frame: f64,
+}
+
+enum Source {
+    Value(Value),
+    /// Connected to another shader (a texture, a primvar reader): what it is, and the
+    /// constant to use instead.
+    Shader {
+        what: String,
+        fallback: Option<Value>,
+        channel: usize,
+    },
+    None,
+}
+
+impl Inputs<'_> {
+    fn is_authored(&self, base: &str) -> Result<bool, crate::UsdError> {
+        Ok(!matches!(self.resolve(base)?, Source::None))
+    }
+
+    /// Follows `inputs:<base>` through connections to a value or a texture.
+    fn resolve(&self, base: &str) -> Result<Source, crate::UsdError> {
+        let name = format!("inputs:{base}");
+        let mut prim = self.prim.clone();
+        let mut attr_name = name.clone();
+        for _ in 0..MAX_HOPS {
+            let prim_path = prim.path().as_str().to_owned();
+            let attr = Attr::new(self.ctx, &prim, &prim_path, &attr_name);
+            let sources = attr.attr.connections().map_err(|e| self.ctx.usd(&prim_path, &attr_name, &e))?;
+            let Some(source) = sources.into_iter().next() else {
+                return Ok(attr.at(self.frame)?.map_or(Source::None, Source::Value));
+            };
+            let source_prim = self.stage.prim(source.prim_path());
+            let source_path = source_prim.path().as_str().to_owned();
+            if let Some(tex) = shade::Shader::get(self.stage, source.prim_path())
+                .map_err(|e| self.ctx.usd(&source_path, "info:id", &e))?
+            {
+                // The value authored on the connected input itself, else the
+                // shader's `inputs:fallback` (UsdUVTexture, UsdPrimvarReader_*).
+                let authored = attr.at(self.frame)?;
+                let fallback = match authored {
+                    Some(v) => Some(v),
+                    None => Attr::new(self.ctx, &source_prim, &source_path, "inputs:fallback").at(self.frame)?,
+                };
+                let id = tex.id().map_err(|e| self.ctx.usd(&source_path, "info:id", &e))?.unwrap_or_default();
+                let what = if id == "UsdUVTexture" {
+                    let file = Attr::new(self.ctx, &source_prim, &source_path, "inputs:file")
+                        .at(self.frame)?
+                        .and_then(|v| match v {
+                            Value::AssetPath(a) => Some(a.as_str().to_owned()),
+                            other => values::token(&other).map(str::to_owned),
+                        })
+                        .unwrap_or_default();
+                    format!("a texture ({file})")
+                } else {
+                    format!("a {id} shader ({source_path})")
+                };
+                // Which component a scalar input reads: `outputs:g` is the second.
+                let channel = match source.split_property().map(|(_, n)| n) {
+                    Some("outputs:g") => 1,
+                    Some("outputs:b") => 2,
+                    Some("outputs:a") => 3,
+                    _ => 0,
+                };
+                return Ok(Source::Shader { what, fallback, channel });
+            }
+            // A connection to another input or output (a Material or NodeGraph
+            // interface): follow it.
+            let Some((_, source_attr)) = source.split_property() else {
+                return Ok(Source::None);
+            };
+            attr_name = source_attr.to_owned();
+            prim = source_prim;
+        }
+        Ok(Source::None)
+    }
+
+    fn color(&self, base: &str, default: Vec3, warnings: &mut Vec<String>) -> Result<Vec3, crate::UsdError> {
+        let value = match self.resolve(base)? {
+            Source::None => return Ok(default),
+            Source::Value(v) => v,
+            Source::Shader { what, fallback, .. } => {
+                let used = fallback.as_ref().and_then(values::vec4_rgb).map_or(default, |c| c.as_vec3());
+                warnings.push(format!(
+                    "{}: inputs:{base} is connected to {what}, which is not supported; using {used}",
+                    self.path
+                ));
+                return Ok(used);
+            }
+        };
+        match values::vec3(&value) {
+            Some(c) if c.is_finite() => Ok(c.as_vec3()),
+            Some(_) => Err(self.ctx.invalid(self.path, &format!("inputs:{base}"), "colour is not finite")),
+            None => Err(self.ctx.invalid(
+                self.path,
+                &format!("inputs:{base}"),
+                format!("expected a colour, got {}", values::kind(&value)),
+            )),
+        }
+    }
+
+    fn scalar(&self, base: &str, default: f32, warnings: &mut Vec<String>) -> Result<f32, crate::UsdError> {
+        let value = match self.resolve(base)? {
+            Source::None => return Ok(default),
+            Source::Value(v) => v,
+            Source::Shader { what, fallback, channel } => {
+                let used = fallback
+                    .as_ref()
+                    .and_then(|v| values::scalar(v).or_else(|| values::component(v, channel)))
+                    .map_or(default, |x| x as f32);
+                warnings.push(format!(
+                    "{}: inputs:{base} is connected to {what}, which is not supported; using {used}",
+                    self.path
+                ));
+                return Ok(used);
+            }
+        };
+        match values::scalar(&value) {
+            Some(x) if x.is_finite() => Ok(x as f32),
+            Some(_) => Err(self.ctx.invalid(self.path, &format!("inputs:{base}"), "value is not finite")),
+            None => Err(self.ctx.invalid(
+                self.path,
+                &format!("inputs:{base}"),
+                format!("expected a number, got {}", values::kind(&value)),
+            )),
+        }
+    }
+}

@@ -1,0 +1,816 @@
+//! The one pass over a composed stage that produces a [`Scene`].
+
+use crate::attr::{Attr, Ctx};
+use crate::material::Materials;
+use crate::xform::local_ops;
+use crate::{LoadOptions, LoadReport, Loaded, UsdError, values};
+use glam::{DVec3, Vec3};
+use openusd::sdf::{self, Value};
+use openusd::usd::{Prim, PrimPredicate, Stage};
+use std::collections::HashMap;
+use streak_scene::{Camera, Curves, Light, Mesh, PointSamples, Scene, SceneError, vertex_normals};
+use streak_trajectory::{AnimatedOp, AnimatedTransform, XformOp};
+
+/// Gprim and light types streak does not draw; each instance is reported once.
+const UNSUPPORTED: &[&str] = &[
+    "Sphere",
+    "Cube",
+    "Cone",
+    "Cylinder",
+    "Cylinder_1",
+    "Capsule",
+    "Capsule_1",
+    "Plane",
+    "Points",
+    "PointInstancer",
+    "NurbsCurves",
+    "HermiteCurves",
+    "NurbsPatch",
+    "TetMesh",
+    "Volume",
+    "RectLight",
+    "DiskLight",
+    "DomeLight",
+    "DomeLight_1",
+    "CylinderLight",
+    "GeometryLight",
+    "PortalLight",
+    "PluginLight",
+    "Skeleton",
+];
+
+/// Prim types that are not `Xformable`: their `xformOp`s (if any) do not apply.
+const NOT_XFORMABLE: &[&str] = &[
+    "",
+    "Scope",
+    "Material",
+    "Shader",
+    "NodeGraph",
+    "GeomSubset",
+    "RenderSettings",
+    "RenderProduct",
+    "RenderVar",
+    "RenderPass",
+    "SkelAnimation",
+    "BlendShape",
+    "CollectionAPI",
+];
+
+/// Sample times and one point array per time.
+type Sampled = (Vec<f64>, Vec<Vec<Vec3>>);
+
+/// What a prim inherits from its ancestors.
+#[derive(Debug, Clone, Copy)]
+struct Inherited {
+    /// Invisible, or of guide / proxy purpose: not rendered.
+    hidden: bool,
+    /// The computed purpose is guide or proxy (an authored purpose can override it).
+    purpose_hidden: bool,
+    invisible: bool,
+    blur_scale: f32,
+}
+
+impl Default for Inherited {
+    fn default() -> Self {
+        Self { hidden: false, purpose_hidden: false, invisible: false, blur_scale: 1.0 }
+    }
+}
+
+struct Reader<'a> {
+    ctx: Ctx,
+    stage: &'a Stage,
+    frame: f64,
+    tcps: f64,
+    /// World from stage space: identity, or the Z-up to Y-up rotation.
+    root: AnimatedTransform,
+    types: HashMap<sdf::Path, String>,
+    world: HashMap<sdf::Path, AnimatedTransform>,
+    materials: Materials,
+    warnings: Vec<String>,
+    times: Vec<f64>,
+}
+
+pub(crate) fn read(stage_path: &str, file: &str, options: &LoadOptions) -> Result<Loaded, UsdError> {
+    let ctx = Ctx { file: file.to_owned() };
+    let stage = Stage::open(stage_path).map_err(|e| ctx.parse(format!("{e:#}")))?;
+
+    let start = stage.start_time_code();
+    let end = stage.end_time_code();
+    let frame = options.frame.unwrap_or(start);
+    if !frame.is_finite() {
+        return Err(ctx.parse(format!("frame {frame} is not a finite time code")));
+    }
+    let tcps = stage.time_codes_per_second();
+    let tcps = if tcps.is_finite() && tcps > 0.0 { tcps } else { 24.0 };
+    let z_up = stage
+        .stage_metadata("upAxis")
+        .map_err(|e| ctx.parse(format!("upAxis: {e:#}")))?
+        .as_ref()
+        .and_then(values::token)
+        .is_some_and(|axis| axis.eq_ignore_ascii_case("z"));
+    let root = if z_up {
+        // +Z up becomes +Y up: a -90 degree turn about X, above every prim.
+        AnimatedTransform::identity()
+            .then_local(vec![AnimatedOp { samples: vec![(frame, XformOp::RotateX(-90.0))], inverse: false }])
+    } else {
+        AnimatedTransform::identity()
+    };
+
+    let mut reader = Reader {
+        ctx,
+        stage: &stage,
+        frame,
+        tcps,
+        root,
+        types: HashMap::new(),
+        world: HashMap::new(),
+        materials: Materials::new(),
+        warnings: Vec::new(),
+        times: Vec::new(),
+    };
+    let mut loaded = reader.run(options)?;
+    loaded.report.start_time_code = start;
+    loaded.report.end_time_code = end;
+    Ok(loaded)
+}
+
+impl Reader<'_> {
+    fn run(&mut self, options: &LoadOptions) -> Result<Loaded, UsdError> {
+        let mut paths = Vec::new();
+        self.stage
+            .traverse(PrimPredicate::DEFAULT_PROXIES, |p| paths.push(p.clone()))
+            .map_err(|e| self.ctx.parse(format!("{e:#}")))?;
+
+        let mut inherited: HashMap<sdf::Path, Inherited> = HashMap::new();
+        let mut meshes = Vec::new();
+        let mut curves = Vec::new();
+        let mut cameras: Vec<sdf::Path> = Vec::new();
+        let mut lights = Vec::new();
+        let mut light_paths = Vec::new();
+        let mut settings: Vec<sdf::Path> = Vec::new();
+
+        for path in &paths {
+            let prim = self.stage.prim(path.clone());
+            let p = path.as_str();
+            let type_name = prim
+                .type_name()
+                .map_err(|e| self.ctx.usd(p, "typeName", &e))?
+                .map(|t| t.as_str().to_owned())
+                .unwrap_or_default();
+            self.types.insert(path.clone(), type_name.clone());
+            let parent = path.parent().and_then(|pp| inherited.get(&pp).copied()).unwrap_or_default();
+            let state = self.inherit(&prim, p, parent)?;
+            inherited.insert(path.clone(), state);
+
+            match type_name.as_str() {
+                "Camera" => cameras.push(path.clone()),
+                "RenderSettings" => settings.push(path.clone()),
+                _ if state.hidden => {}
+                "Mesh" => {
+                    if let Some(mesh) = self.mesh(&prim, path, state)? {
+                        meshes.push(mesh);
+                    }
+                }
+                "BasisCurves" => {
+                    if let Some(c) = self.curves(&prim, path, state)? {
+                        curves.push(c);
+                    }
+                }
+                "DistantLight" | "SphereLight" => {
+                    lights.push(self.light(&prim, path, &type_name)?);
+                    light_paths.push(p.to_owned());
+                }
+                t if UNSUPPORTED.contains(&t) => {
+                    self.warnings.push(format!("{p}: {t} prims are not supported"));
+                }
+                _ => {}
+            }
+        }
+
+        // Render settings: the stage's chosen one, else the first.
+        let settings_path = match self.stage.stage_metadata("renderSettingsPrimPath") {
+            Ok(Some(v)) => values::token(&v).map(sdf::Path::from).filter(|p| settings.contains(p)),
+            _ => None,
+        }
+        .or_else(|| settings.first().cloned());
+        let mut resolution = None;
+        let mut motion_blur = true;
+        let mut settings_camera = None;
+        if let Some(path) = &settings_path {
+            let prim = self.stage.prim(path.clone());
+            let p = path.as_str();
+            let res = Attr::new(&self.ctx, &prim, p, "resolution");
+            if let Some([w, h]) = res.convert_at(self.frame, "an int2", values::vec2)? {
+                if !(w >= 1.0 && h >= 1.0 && w <= 65536.0 && h <= 65536.0) {
+                    return Err(res.invalid(format!("({w}, {h}) is not a usable resolution")));
+                }
+                resolution = Some([w as u32, h as u32]);
+            }
+            let blur = Attr::new(&self.ctx, &prim, p, "disableMotionBlur");
+            if blur.convert_at(self.frame, "a bool", values::boolean)? == Some(true) {
+                motion_blur = false;
+            }
+            let rel = prim.relationship("camera");
+            settings_camera = rel.targets().map_err(|e| self.ctx.usd(p, "camera", &e))?.into_iter().next();
+        }
+
+        let camera = self.choose_camera(options, &cameras, settings_camera)?;
+
+        let mut scene = Scene {
+            source: self.ctx.file.clone(),
+            meshes,
+            materials: Vec::new(),
+            lights,
+            camera,
+            frame: self.frame,
+            time_codes_per_second: self.tcps,
+            resolution,
+            motion_blur,
+        };
+        let mesh_count = scene.meshes.len();
+        let curve_segments: usize = curves
+            .iter()
+            .map(|c: &Curves| c.vertex_counts.iter().map(|&n| n.saturating_sub(1) as usize).sum::<usize>())
+            .sum();
+
+        // Ribbons face the eye: the camera's, else the one the renderer will frame
+        // the scene with (computed here from meshes and curve points alike).
+        if !curves.is_empty() {
+            let eye = match &scene.camera {
+                Some(c) => c.world_from_camera.eval(self.frame).transform_point3(Vec3::ZERO),
+                None => {
+                    for c in &curves {
+                        scene.meshes.push(Mesh {
+                            path: c.path.clone(),
+                            points: c.points.clone(),
+                            normals: None,
+                            tangents: None,
+                            world_from_object: c.world_from_object.clone(),
+                            triangles: Vec::new(),
+                            material: 0,
+                            blur_scale: c.blur_scale,
+                        });
+                    }
+                    let eye = scene.framing_camera().world_from_camera.eval(self.frame).transform_point3(Vec3::ZERO);
+                    scene.meshes.truncate(mesh_count);
+                    eye
+                }
+            };
+            for c in &curves {
+                let ribbons = c.to_ribbons(eye, self.frame).map_err(|e| self.scene_error(e))?;
+                scene.meshes.push(ribbons);
+            }
+        }
+
+        scene.materials = std::mem::take(&mut self.materials.list);
+        scene.validate().map_err(|e| self.scene_error(e))?;
+
+        for e in self.stage.composition_errors() {
+            self.warnings.push(format!("composition: {}", crate::error::one_line(&e.to_string())));
+        }
+        self.times.sort_by(f64::total_cmp);
+        self.times.dedup();
+
+        let report = LoadReport {
+            prims: paths.len(),
+            meshes: mesh_count,
+            curves: curves.len(),
+            triangles: scene.triangle_count(),
+            curve_segments,
+            time_samples: self.times.len(),
+            cameras: cameras.iter().map(|p| p.as_str().to_owned()).collect(),
+            lights: light_paths,
+            materials: std::mem::take(&mut self.materials.paths),
+            start_time_code: 0.0,
+            end_time_code: 0.0,
+            warnings: std::mem::take(&mut self.warnings),
+        };
+        Ok(Loaded { scene, report })
+    }
+
+    fn scene_error(&self, e: SceneError) -> UsdError {
+        match e {
+            SceneError::Invalid { prim, attribute, message } => self.ctx.invalid(&prim, &attribute, message),
+            #[allow(unreachable_patterns, reason = "SceneError is non_exhaustive")]
+            other => self.ctx.parse(other.to_string()),
+        }
+    }
+
+    /// Visibility, purpose and `motion:blurScale`, inherited down namespace.
+    fn inherit(&self, prim: &Prim, p: &str, parent: Inherited) -> Result<Inherited, UsdError> {
+        let mut state = parent;
+        let vis = Attr::new(&self.ctx, prim, p, "visibility");
+        if let Some(v) = vis.at(self.frame)?
+            && values::token(&v) == Some("invisible")
+        {
+            state.invisible = true;
+        }
+        let purpose = Attr::new(&self.ctx, prim, p, "purpose");
+        if let Some(v) = purpose.at(self.frame)? {
+            state.purpose_hidden = matches!(values::token(&v), Some("guide" | "proxy"));
+        }
+        let blur = Attr::new(&self.ctx, prim, p, "motion:blurScale");
+        if let Some(s) = blur.scalar_at(self.frame)? {
+            if !(s.is_finite() && s >= 0.0) {
+                return Err(blur.invalid(format!("{s} is not a finite scale >= 0")));
+            }
+            state.blur_scale = s as f32;
+        }
+        state.hidden = state.invisible || state.purpose_hidden;
+        Ok(state)
+    }
+
+    /// World from local for the prim at `path`, composed from the root down.
+    fn world_of(&mut self, path: &sdf::Path) -> Result<AnimatedTransform, UsdError> {
+        // Walk up to the nearest prim already done (iteratively: namespace depth is
+        // input-controlled), then compose down.
+        let mut chain = Vec::new();
+        let mut world = self.root.clone();
+        let mut cursor = Some(path.clone());
+        while let Some(p) = cursor {
+            if p.is_abs_root() || p.is_empty() {
+                break;
+            }
+            if let Some(t) = self.world.get(&p) {
+                world = t.clone();
+                break;
+            }
+            cursor = p.parent();
+            chain.push(p);
+        }
+        for p in chain.into_iter().rev() {
+            world = self.below(&p, world)?;
+            self.world.insert(p, world.clone());
+        }
+        Ok(world)
+    }
+
+    /// World from local for the prim at `path`, given its parent's.
+    fn below(&mut self, path: &sdf::Path, parent: AnimatedTransform) -> Result<AnimatedTransform, UsdError> {
+        let prim = self.stage.prim(path.clone());
+        let p = path.as_str();
+        let type_name = match self.types.get(path) {
+            Some(t) => t.clone(),
+            None => prim
+                .type_name()
+                .map_err(|e| self.ctx.usd(p, "typeName", &e))?
+                .map(|t| t.as_str().to_owned())
+                .unwrap_or_default(),
+        };
+        let world = if NOT_XFORMABLE.contains(&type_name.as_str()) {
+            let authored = prim.attribute("xformOpOrder").get::<Value>().ok().flatten().is_some();
+            if authored {
+                let what = if type_name.is_empty() { "typeless".to_owned() } else { type_name };
+                self.warnings.push(format!("{p}: xformOpOrder on a {what} prim is ignored (it is not Xformable)"));
+            }
+            parent
+        } else {
+            let local = local_ops(&self.ctx, &prim, p, self.frame)?;
+            self.warnings.extend(local.warnings);
+            self.times.extend(local.times);
+            let base = if local.resets { self.root.clone() } else { parent };
+            if local.ops.is_empty() { base } else { base.then_local(local.ops) }
+        };
+        Ok(world)
+    }
+
+    /// Every sample of a point array (`points`, `normals`...), checked for a constant
+    /// length. `None` when unauthored.
+    fn point_samples(&mut self, attr: &Attr<'_>) -> Result<Option<Sampled>, UsdError> {
+        let (raw, sampled) = attr.samples(self.frame)?;
+        if raw.is_empty() {
+            return Ok(None);
+        }
+        let mut times = Vec::with_capacity(raw.len());
+        let mut arrays: Vec<Vec<Vec3>> = Vec::with_capacity(raw.len());
+        for (t, v) in &raw {
+            let Some(a) = values::vec3_array(v) else {
+                return Err(attr.invalid(format!("expected a 3-vector array, got {}", values::kind(v))));
+            };
+            if let Some(first) = arrays.first()
+                && first.len() != a.len()
+            {
+                return Err(attr.ctx.unsupported(
+                    attr.prim,
+                    format!(
+                        "{}: {} values at time {t} but {} at time {}: topology that changes over time is not supported",
+                        attr.name,
+                        a.len(),
+                        first.len(),
+                        times[0]
+                    ),
+                ));
+            }
+            if let Some(i) = a.iter().position(|p| !p.is_finite()) {
+                return Err(attr.invalid(format!("value {i} at time {t} is not finite")));
+            }
+            times.push(*t);
+            arrays.push(a);
+        }
+        if sampled && attr.name == "points" {
+            self.times.extend(&times);
+        }
+        Ok(Some((times, arrays)))
+    }
+
+    fn int_array(&self, attr: &Attr<'_>) -> Result<Option<Vec<i64>>, UsdError> {
+        attr.convert_at(self.frame, "an int array", values::int_array)
+    }
+
+    fn mesh(&mut self, prim: &Prim, path: &sdf::Path, state: Inherited) -> Result<Option<Mesh>, UsdError> {
+        let p = path.as_str();
+        let ctx = self.ctx.clone();
+        let points_attr = Attr::new(&ctx, prim, p, "points");
+        let Some((times, positions)) = self.point_samples(&points_attr)? else {
+            self.warnings.push(format!("{p}: Mesh has no points; skipped"));
+            return Ok(None);
+        };
+        let n = positions[0].len();
+        let counts_attr = Attr::new(&ctx, prim, p, "faceVertexCounts");
+        let indices_attr = Attr::new(&ctx, prim, p, "faceVertexIndices");
+        let (Some(counts), Some(indices)) = (self.int_array(&counts_attr)?, self.int_array(&indices_attr)?) else {
+            self.warnings.push(format!("{p}: Mesh has no faceVertexCounts / faceVertexIndices; skipped"));
+            return Ok(None);
+        };
+        let holes = self.int_array(&Attr::new(&ctx, prim, p, "holeIndices"))?.unwrap_or_default();
+        let orientation = Attr::new(&ctx, prim, p, "orientation");
+        let left_handed = match orientation.at(self.frame)? {
+            None => false,
+            Some(v) => match values::token(&v) {
+                Some("rightHanded") => false,
+                Some("leftHanded") => true,
+                _ => return Err(orientation.invalid("expected rightHanded or leftHanded")),
+            },
+        };
+        let (triangles, degenerate) =
+            triangulate(&counts_attr, &indices_attr, &counts, &indices, &holes, n, left_handed)?;
+        if degenerate > 0 {
+            self.warnings
+                .push(format!("{p}: faceVertexCounts: {degenerate} face(s) with fewer than 3 vertices skipped"));
+        }
+
+        let velocities_attr = Attr::new(&ctx, prim, p, "velocities");
+        let points = if times.len() == 1 {
+            let time = times[0];
+            let velocities = velocities_attr.convert_at(time, "a 3-vector array", values::vec3_array)?;
+            match velocities {
+                Some(v) => {
+                    let accel_attr = Attr::new(&ctx, prim, p, "accelerations");
+                    let accelerations = accel_attr.convert_at(time, "a 3-vector array", values::vec3_array)?;
+                    check_len(&velocities_attr, v.len(), n)?;
+                    if let Some(a) = &accelerations {
+                        check_len(&accel_attr, a.len(), n)?;
+                    }
+                    for (attr, arr) in [(&velocities_attr, Some(&v)), (&accel_attr, accelerations.as_ref())] {
+                        if let Some(i) = arr.and_then(|a| a.iter().position(|x| !x.is_finite())) {
+                            return Err(attr.invalid(format!("value {i} is not finite")));
+                        }
+                    }
+                    let Some(positions) = positions.into_iter().next() else {
+                        return Ok(None);
+                    };
+                    PointSamples::with_velocities(time, positions, v, accelerations, self.tcps)
+                        .map_err(|e| points_attr.invalid(e.to_string()))?
+                }
+                None => PointSamples::new(times, positions).map_err(|e| points_attr.invalid(e.to_string()))?,
+            }
+        } else {
+            PointSamples::new(times, positions).map_err(|e| points_attr.invalid(e.to_string()))?
+        };
+
+        let normals = self.normals(prim, p, &points, &triangles)?;
+        let scheme = Attr::new(&ctx, prim, p, "subdivisionScheme").at(self.frame)?;
+        let scheme = scheme.as_ref().and_then(values::token).unwrap_or("catmullClark");
+        if scheme != "none" {
+            self.warnings.push(format!("{p}: subdivisionScheme {scheme} is not supported; drawing the control mesh"));
+        }
+        for child in prim.children().map_err(|e| ctx.usd(p, "children", &e))? {
+            let is_subset = child.type_name().ok().flatten().is_some_and(|t| t.as_str() == "GeomSubset");
+            if is_subset && !child.relationship("material:binding").targets().unwrap_or_default().is_empty() {
+                self.warnings.push(format!(
+                    "{}: per-face material bindings (GeomSubset) are not supported; using {p}'s binding",
+                    child.path().as_str()
+                ));
+                break;
+            }
+        }
+        let material = self.materials.bound(&ctx, self.stage, path, self.frame, false, &mut self.warnings)?;
+        let world_from_object = self.world_of(path)?;
+        Ok(Some(Mesh {
+            path: p.to_owned(),
+            points,
+            normals: Some(normals),
+            tangents: None,
+            world_from_object,
+            triangles,
+            material,
+            blur_scale: state.blur_scale,
+        }))
+    }
+
+    /// Authored per-point normals, else smooth normals computed from the triangles.
+    fn normals(
+        &mut self,
+        prim: &Prim,
+        p: &str,
+        points: &PointSamples,
+        triangles: &[[u32; 3]],
+    ) -> Result<PointSamples, UsdError> {
+        let ctx = self.ctx.clone();
+        let primvar = Attr::new(&ctx, prim, p, "primvars:normals");
+        let plain = Attr::new(&ctx, prim, p, "normals");
+        let (attr, indexed) = if primvar.at(self.frame)?.is_some() { (primvar, true) } else { (plain, false) };
+        let interpolation = attr.metadata_token("interpolation")?.unwrap_or_else(|| "vertex".to_owned());
+        if !matches!(interpolation.as_str(), "vertex" | "varying") {
+            return Ok(vertex_normals(points, triangles));
+        }
+        let Some((times, mut arrays)) = self.point_samples(&attr)? else {
+            return Ok(vertex_normals(points, triangles));
+        };
+        if indexed {
+            let indices_attr = Attr::new(&ctx, prim, p, "primvars:normals:indices");
+            if let Some(indices) = self.int_array(&indices_attr)? {
+                for a in &mut arrays {
+                    let mut expanded = Vec::with_capacity(indices.len());
+                    for &i in &indices {
+                        let v = usize::try_from(i).ok().and_then(|i| a.get(i)).copied().ok_or_else(|| {
+                            indices_attr.invalid(format!("index {i} out of range for {} normals", a.len()))
+                        })?;
+                        expanded.push(v);
+                    }
+                    *a = expanded;
+                }
+            }
+        }
+        let n = points.len();
+        check_len(&attr, arrays[0].len(), n)?;
+        PointSamples::new(times, arrays).map_err(|e| attr.invalid(e.to_string()))
+    }
+
+    fn curves(&mut self, prim: &Prim, path: &sdf::Path, state: Inherited) -> Result<Option<Curves>, UsdError> {
+        let p = path.as_str();
+        let ctx = self.ctx.clone();
+        let points_attr = Attr::new(&ctx, prim, p, "points");
+        let Some((times, positions)) = self.point_samples(&points_attr)? else {
+            self.warnings.push(format!("{p}: BasisCurves has no points; skipped"));
+            return Ok(None);
+        };
+        let n = positions[0].len();
+        let counts_attr = Attr::new(&ctx, prim, p, "curveVertexCounts");
+        let Some(counts) = self.int_array(&counts_attr)? else {
+            self.warnings.push(format!("{p}: BasisCurves has no curveVertexCounts; skipped"));
+            return Ok(None);
+        };
+        let mut vertex_counts = Vec::with_capacity(counts.len());
+        let mut total: u64 = 0;
+        for &c in &counts {
+            let c = u32::try_from(c).map_err(|_| counts_attr.invalid(format!("count {c} is negative or too large")))?;
+            total += u64::from(c);
+            vertex_counts.push(c);
+        }
+        if total != n as u64 {
+            return Err(counts_attr.invalid(format!("counts add up to {total}, but there are {n} points")));
+        }
+
+        let token = |name: &str, default: &str| -> Result<String, UsdError> {
+            let v = Attr::new(&ctx, prim, p, name).at(self.frame)?;
+            Ok(v.as_ref().and_then(values::token).unwrap_or(default).to_owned())
+        };
+        let kind = token("type", "cubic")?;
+        if kind != "linear" {
+            let basis = token("basis", "bezier")?;
+            self.warnings.push(format!(
+                "{p}: {kind} {basis} curves are drawn as straight segments through their control points"
+            ));
+        }
+        if token("wrap", "nonperiodic")? == "periodic" {
+            self.warnings.push(format!("{p}: periodic curves are drawn open"));
+        }
+
+        let widths_attr = Attr::new(&ctx, prim, p, "widths");
+        let widths = match widths_attr.convert_at(self.frame, "a float array", values::float_array)? {
+            None => {
+                self.warnings.push(format!("{p}: widths: not authored; using 0.01"));
+                vec![0.01]
+            }
+            Some(w) if w.len() == 1 || w.len() == n => w,
+            Some(w) if w.len() == vertex_counts.len() => {
+                // One width per curve (uniform): repeat it along the curve.
+                let mut per_point = Vec::with_capacity(n);
+                for (&c, &width) in vertex_counts.iter().zip(&w) {
+                    per_point.extend(std::iter::repeat_n(width, c as usize));
+                }
+                per_point
+            }
+            Some(w) => {
+                return Err(widths_attr.invalid(format!(
+                    "{} widths for {n} points in {} curves (need 1, one per curve or one per point)",
+                    w.len(),
+                    vertex_counts.len()
+                )));
+            }
+        };
+        if let Some(i) = widths.iter().position(|w| !(w.is_finite() && *w >= 0.0)) {
+            return Err(widths_attr.invalid(format!("width {i} is not finite and >= 0")));
+        }
+
+        let points = PointSamples::new(times, positions).map_err(|e| points_attr.invalid(e.to_string()))?;
+        let material = self.materials.bound(&ctx, self.stage, path, self.frame, true, &mut self.warnings)?;
+        let world_from_object = self.world_of(path)?;
+        Ok(Some(Curves {
+            path: p.to_owned(),
+            points,
+            vertex_counts,
+            widths,
+            world_from_object,
+            material,
+            blur_scale: state.blur_scale,
+        }))
+    }
+
+    fn camera(&mut self, path: &sdf::Path) -> Result<Camera, UsdError> {
+        let prim = self.stage.prim(path.clone());
+        let p = path.as_str();
+        let ctx = self.ctx.clone();
+        let number = |name: &str, default: f64| -> Result<f64, UsdError> {
+            Ok(Attr::new(&ctx, &prim, p, name).scalar_at(self.frame)?.unwrap_or(default))
+        };
+        let focal_length = number("focalLength", 50.0)? as f32;
+        let horizontal_aperture = number("horizontalAperture", 20.955)? as f32;
+        let vertical_aperture = number("verticalAperture", 15.2908)? as f32;
+        let shutter_open = number("shutter:open", 0.0)?;
+        let shutter_close = number("shutter:close", 0.0)?;
+        let clipping = Attr::new(&ctx, &prim, p, "clippingRange");
+        let [near, far] = clipping.convert_at(self.frame, "a float2", values::vec2)?.unwrap_or([1.0, 1.0e6]);
+        if !(near.is_finite() && far.is_finite() && near > 0.0 && far > near) {
+            return Err(clipping.invalid(format!("({near}, {far}) is not a range 0 < near < far")));
+        }
+        let projection = Attr::new(&ctx, &prim, p, "projection").at(self.frame)?;
+        if projection.as_ref().and_then(values::token) == Some("orthographic") {
+            self.warnings.push(format!("{p}: orthographic cameras are not supported; rendering in perspective"));
+        }
+        let world_from_camera = self.world_of(path)?;
+        Ok(Camera {
+            path: p.to_owned(),
+            world_from_camera,
+            focal_length,
+            horizontal_aperture,
+            vertical_aperture,
+            clipping_range: [near as f32, far as f32],
+            shutter_open,
+            shutter_close,
+        })
+    }
+
+    /// The requested camera, else the RenderSettings' camera, else the first one.
+    fn choose_camera(
+        &mut self,
+        options: &LoadOptions,
+        cameras: &[sdf::Path],
+        settings_camera: Option<sdf::Path>,
+    ) -> Result<Option<Camera>, UsdError> {
+        if let Some(requested) = &options.camera {
+            let path = sdf::Path::from(requested.as_str());
+            let camera_error =
+                |message: String| UsdError::Camera { file: self.ctx.file.clone(), prim: requested.clone(), message };
+            if !cameras.contains(&path) {
+                let prim = self.stage.prim(path.clone());
+                let valid = requested.starts_with('/') && prim.is_valid().unwrap_or(false);
+                if !valid {
+                    return Err(camera_error(
+                        "no such prim (expected a Camera prim path such as /World/Camera)".into(),
+                    ));
+                }
+                let type_name = prim.type_name().ok().flatten().map(|t| t.as_str().to_owned()).unwrap_or_default();
+                if type_name != "Camera" {
+                    let what =
+                        if type_name.is_empty() { "a typeless prim".to_owned() } else { format!("a {type_name}") };
+                    return Err(camera_error(format!("is {what}, not a Camera")));
+                }
+            }
+            return self.camera(&path).map(Some);
+        }
+        if let Some(path) = settings_camera {
+            if cameras.contains(&path) {
+                return self.camera(&path).map(Some);
+            }
+            self.warnings.push(format!("{}: RenderSettings camera is not a Camera prim; ignored", path.as_str()));
+        }
+        match cameras.first() {
+            Some(path) => self.camera(path).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    fn light(&mut self, prim: &Prim, path: &sdf::Path, type_name: &str) -> Result<Light, UsdError> {
+        let p = path.as_str();
+        let ctx = self.ctx.clone();
+        let m = self.world_of(path)?.eval(self.frame).as_dmat4();
+        let mut warnings = Vec::new();
+        // `inputs:` names first (UsdLux since 21.02), the older bare names as fallback.
+        let input = |base: &str| -> Result<Option<(Value, Attr<'_>)>, UsdError> {
+            for name in [format!("inputs:{base}"), base.to_owned()] {
+                let attr = Attr::new(&ctx, prim, p, name);
+                if let Some(v) = attr.at(self.frame)? {
+                    return Ok(Some((v, attr)));
+                }
+            }
+            Ok(None)
+        };
+        let number = |base: &str, default: f64| -> Result<f32, UsdError> {
+            match input(base)? {
+                None => Ok(default as f32),
+                Some((v, attr)) => match values::scalar(&v) {
+                    Some(x) if x.is_finite() => Ok(x as f32),
+                    Some(x) => Err(attr.invalid(format!("{x} is not finite"))),
+                    None => Err(attr.invalid(format!("expected a number, got {}", values::kind(&v)))),
+                },
+            }
+        };
+        let distant = type_name == "DistantLight";
+        // UsdLux's schema fallbacks: DistantLight 50000 (sunlight), other lights 1.
+        let intensity = number("intensity", if distant { 50000.0 } else { 1.0 })?;
+        let exposure = number("exposure", 0.0)?;
+        let color = match input("color")? {
+            None => Vec3::ONE,
+            Some((v, attr)) => match values::vec3(&v) {
+                Some(c) if c.is_finite() => c.as_vec3(),
+                _ => return Err(attr.invalid(format!("expected a finite color3f, got {}", values::kind(&v)))),
+            },
+        };
+        if input("enableColorTemperature")?.is_some_and(|(v, _)| values::boolean(&v) == Some(true)) {
+            warnings.push(format!("{p}: enableColorTemperature is not supported; using inputs:color alone"));
+        }
+        self.warnings.extend(warnings);
+        if distant {
+            let direction = m.transform_vector3(DVec3::NEG_Z).as_vec3();
+            return Ok(Light::distant(direction, color, intensity, exposure));
+        }
+        let radius = number("radius", 0.5)?;
+        let scale = (m.x_axis.truncate().length() + m.y_axis.truncate().length() + m.z_axis.truncate().length()) / 3.0;
+        let position = m.transform_point3(DVec3::ZERO).as_vec3();
+        Ok(Light::sphere(position, radius * scale as f32, color, intensity, exposure))
+    }
+}
+
+fn check_len(attr: &Attr<'_>, found: usize, points: usize) -> Result<(), UsdError> {
+    if found == points { Ok(()) } else { Err(attr.invalid(format!("{found} values for {points} points"))) }
+}
+
+/// Fan-triangulates polygons (`(v0, vi, vi+1)`), skipping holes and faces with fewer
+/// than three vertices (returned as a count). Left-handed meshes get their winding
+/// flipped so that every triangle is counter-clockwise seen from its front.
+fn triangulate(
+    counts_attr: &Attr<'_>,
+    indices_attr: &Attr<'_>,
+    counts: &[i64],
+    indices: &[i64],
+    holes: &[i64],
+    points: usize,
+    left_handed: bool,
+) -> Result<(Vec<[u32; 3]>, usize), UsdError> {
+    let mut total: u64 = 0;
+    for &c in counts {
+        if c < 0 {
+            return Err(counts_attr.invalid(format!("count {c} is negative")));
+        }
+        total = total.saturating_add(c as u64);
+    }
+    if total != indices.len() as u64 {
+        return Err(counts_attr
+            .invalid(format!("counts add up to {total}, but faceVertexIndices has {} entries", indices.len())));
+    }
+    let mut verts = Vec::with_capacity(indices.len());
+    for &i in indices {
+        match u32::try_from(i) {
+            Ok(v) if (v as usize) < points => verts.push(v),
+            _ => return Err(indices_attr.invalid(format!("index {i} out of range for {points} points"))),
+        }
+    }
+    let mut hole = vec![false; counts.len()];
+    for &h in holes {
+        if let Some(flag) = usize::try_from(h).ok().and_then(|h| hole.get_mut(h)) {
+            *flag = true;
+        }
+    }
+    let mut triangles = Vec::with_capacity(verts.len().saturating_sub(2 * counts.len()));
+    let mut degenerate = 0;
+    let mut start = 0usize;
+    for (face, &c) in counts.iter().enumerate() {
+        let c = c as usize;
+        let face_verts = &verts[start..start + c];
+        start += c;
+        if c < 3 {
+            degenerate += 1;
+            continue;
+        }
+        if hole[face] {
+            continue;
+        }
+        for k in 1..c - 1 {
+            let (a, b, d) = (face_verts[0], face_verts[k], face_verts[k + 1]);
+            triangles.push(if left_handed { [a, d, b] } else { [a, b, d] });
+        }
+    }
+    Ok((triangles, degenerate))
+}
