@@ -188,6 +188,7 @@ pub fn run(args: &RenderArgs) -> Result<(), String> {
         image_io::write_png(png, &output.film)?;
     }
     output.stats.seconds.total = start.elapsed().as_secs_f64();
+    output.stats.peak_rss_bytes = peak_rss_bytes();
     if let Some(path) = &args.stats {
         std::fs::write(path, output.stats.to_json()).map_err(|e| format!("{}: {e}", path.display()))?;
     }
@@ -213,4 +214,12 @@ pub fn run(args: &RenderArgs) -> Result<(), String> {
         );
     }
     Ok(())
+}
+
+/// The process's peak resident set size, from `/proc/self/status` (Linux only).
+fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
 }

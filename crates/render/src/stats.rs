@@ -43,6 +43,9 @@ pub struct Stats {
     pub shading: &'static str,
     pub level: u8,
     pub seconds: Seconds,
+    /// The process's peak resident set, filled in by the binary where the platform
+    /// tells it (Linux: `VmHWM`).
+    pub peak_rss_bytes: Option<u64>,
 }
 
 impl Stats {
