@@ -164,7 +164,13 @@ impl SampleSet {
         let py1 = ((setup.max[1] >> shift) as i32).min(r.y1 - 1);
         let mut tests = 0u64;
         for py in py0..=py1 {
-            for px in px0..=px1 {
+            // Only the pixels the triangle can reach in this row, not its whole box:
+            // for long thin triangles (hair) that halves the tests.
+            let row = i64::from(py) << shift;
+            let Some((x0, x1)) = setup.row_span(row, row + (1 << shift) - 1) else { continue };
+            let sx0 = ((x0 >> shift) as i32).max(px0);
+            let sx1 = ((x1 >> shift) as i32).min(px1);
+            for px in sx0..=sx1 {
                 let p = self.pixel_index(px, py);
                 let range = self.slice_samples(p, slice);
                 tests_per_pixel[p] += range.len() as u32;

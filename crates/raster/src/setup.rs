@@ -38,6 +38,9 @@ pub struct Hit {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TriangleSetup {
     v: [[i64; 2]; 3],
+    /// Edge functions as `E(p) = a * x + b * y + c` (bias folded into `c`), for the
+    /// edges opposite vertices 0, 1, 2.
+    edges: [[i64; 3]; 3],
     /// Per edge, 0 for top-left edges and -1 otherwise: `E + bias >= 0` is inside.
     bias: [i64; 3],
     area: i64,
@@ -73,10 +76,16 @@ impl TriangleSetup {
             return None;
         }
         let bias = [(1, 2), (2, 0), (0, 1)].map(|(a, b)| if is_top_left(v[a], v[b]) { 0 } else { -1 });
+        let edges = [(1, 2), (2, 0), (0, 1)].map(|(a, b)| {
+            let (a, b) = (v[a], v[b]);
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            [-dy, dx, dy * a[0] - dx * a[1]]
+        });
         let min = [v[0][0].min(v[1][0]).min(v[2][0]), v[0][1].min(v[1][1]).min(v[2][1])];
         let max = [v[0][0].max(v[1][0]).max(v[2][0]), v[0][1].max(v[1][1]).max(v[2][1])];
         Some(Self {
             v,
+            edges,
             bias,
             area,
             inv_area: 1.0 / area as f32,
@@ -85,6 +94,37 @@ impl TriangleSetup {
             max,
             flipped,
         })
+    }
+
+    /// A conservative fixed-point x range of the triangle within the horizontal slab
+    /// `y0 <= y <= y1` (fixed point), or `None` when it misses the slab: the extent of
+    /// the vertices inside the slab and of the edges' crossings of its borders, grown
+    /// by one unit against rounding.
+    #[must_use]
+    pub fn row_span(&self, y0: i64, y1: i64) -> Option<(i64, i64)> {
+        if y1 < self.min[1] || y0 > self.max[1] {
+            return None;
+        }
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (i, a) in self.v.iter().enumerate() {
+            if a[1] >= y0 && a[1] <= y1 {
+                lo = lo.min(a[0] as f64);
+                hi = hi.max(a[0] as f64);
+            }
+            let b = self.v[(i + 1) % 3];
+            if a[1] == b[1] {
+                continue;
+            }
+            for y in [y0, y1] {
+                if (y >= a[1].min(b[1])) && (y <= a[1].max(b[1])) {
+                    let t = (y - a[1]) as f64 / (b[1] - a[1]) as f64;
+                    let x = a[0] as f64 + t * (b[0] - a[0]) as f64;
+                    lo = lo.min(x);
+                    hi = hi.max(x);
+                }
+            }
+        }
+        (lo <= hi).then(|| ((lo.floor() as i64 - 1).max(self.min[0]), (hi.ceil() as i64 + 1).min(self.max[0])))
     }
 
     /// Twice the area in fixed-point units squared.
@@ -100,10 +140,10 @@ impl TriangleSetup {
         if x < self.min[0] || x > self.max[0] || y < self.min[1] || y > self.max[1] {
             return None;
         }
-        let p = [x, y];
-        let w0 = edge(self.v[1], self.v[2], p);
-        let w1 = edge(self.v[2], self.v[0], p);
-        let w2 = edge(self.v[0], self.v[1], p);
+        let [e0, e1, e2] = &self.edges;
+        let w0 = e0[0] * x + e0[1] * y + e0[2];
+        let w1 = e1[0] * x + e1[1] * y + e1[2];
+        let w2 = e2[0] * x + e2[1] * y + e2[2];
         if (w0 + self.bias[0]) | (w1 + self.bias[1]) | (w2 + self.bias[2]) < 0 {
             return None;
         }
@@ -164,6 +204,28 @@ mod tests {
         assert!(covered(0.0, 2.0), "left edge included");
         assert!(!covered(2.0, 4.0), "bottom edge excluded");
         assert!(!covered(4.0, 2.0), "right edge excluded");
+    }
+
+    #[test]
+    fn row_spans_contain_every_covered_sample() {
+        let t = TriangleSetup::new([v(0.3, 0.2), v(7.7, 5.1), v(1.1, 6.6)]).expect("valid");
+        for row in 0..8i64 {
+            let (y0, y1) = (row * 256, row * 256 + 255);
+            let span = t.row_span(y0, y1);
+            for y in y0..=y1 {
+                for x in (0..2048).step_by(3) {
+                    if t.test(x, y).is_some() {
+                        let (lo, hi) = span.expect("a covered row has a span");
+                        assert!(x >= lo && x <= hi, "({x}, {y}) outside {lo}..{hi}");
+                    }
+                }
+            }
+        }
+        assert!(t.row_span(-512, -1).is_none());
+        // A thin diagonal sliver spans a few pixels per row, not its whole box.
+        let sliver = TriangleSetup::new([v(0.0, 0.0), v(8.0, 8.0), v(0.5, 0.0)]).expect("valid");
+        let (lo, hi) = sliver.row_span(4 * 256, 5 * 256 - 1).expect("crosses row 4");
+        assert!(hi - lo < 2 * 256, "{lo}..{hi}");
     }
 
     #[test]
