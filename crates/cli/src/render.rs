@@ -51,6 +51,9 @@ pub struct RenderArgs {
     /// Render every prim at the frame time.
     #[arg(long)]
     no_motion: bool,
+    /// Trace no shadow rays (lights still light everything they face).
+    #[arg(long)]
+    no_shadows: bool,
     /// Seed of every random number.
     #[arg(long, default_value_t = 0)]
     seed: u32,
@@ -159,6 +162,7 @@ pub fn run(args: &RenderArgs) -> Result<(), String> {
         seed: args.seed,
         filter,
         motion_tolerance: args.motion_tolerance,
+        shadows: !args.no_shadows,
     };
 
     let bar = if args.quiet {

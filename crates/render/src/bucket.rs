@@ -1,14 +1,16 @@
 //! Rendering one bucket: instantiate, rasterize, shade, filter.
 
-use crate::prepare::{MeshFrame, Prepared};
+use crate::prepare::{MeshFrame, Prepared, Triangle};
+use crate::shadow::{Moment, ShadowQuery};
 use crate::{RenderOptions, ShadingMode};
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
+use std::cell::Cell;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use streak_cache::ShadingCache;
 use streak_raster::{Film, Rect, SampleSet, Tile, TriangleSetup, Visibility};
-use streak_shade::{ShadingPoint, shade};
+use streak_shade::{ShadingPoint, Unoccluded, shade_occluded};
 
 /// Counts from one bucket.
 #[derive(Debug, Clone, Copy, Default)]
@@ -19,6 +21,7 @@ pub(crate) struct BucketStats {
     pub sample_tests: u64,
     pub visible_samples: u64,
     pub shading_samples: u64,
+    pub shadow_rays: u64,
     pub cache_bytes: usize,
 }
 
@@ -114,27 +117,33 @@ fn render_bucket(prepared: &Prepared<'_>, options: &RenderOptions, index: usize,
     s.cache.begin_bucket(candidates.len());
     let nodes_before = s.cache.nodes_shaded();
     let node_count = options.level.node_count() as u32;
+    let rays = Cell::new(0u64);
     for p in 0..region.area() {
         for i in s.samples.pixel_samples(p) {
             if !s.visibility.is_hit(i) {
                 continue;
             }
             let local = s.visibility.triangle[i];
-            let tri = prepared.triangles[candidates[local as usize] as usize];
+            let global = candidates[local as usize];
+            let tri = prepared.triangles[global as usize];
             let bary = s.visibility.barycentrics[i];
             let color = match options.shading {
                 ShadingMode::Regular => {
-                    let frame = &prepared.frames[tri.mesh as usize][s.samples.slice_of(i) as usize];
+                    let k = s.samples.slice_of(i);
+                    let frame = &prepared.frames[tri.mesh as usize][k as usize];
                     s.shading_per_pixel[p] += 1;
                     stats.shading_samples += 1;
-                    shade_at(prepared, frame, tri.mesh, tri.vertices, bary)
+                    let nodes = [bary];
+                    let mut out = [Vec3::ZERO];
+                    shade_points(prepared, frame, Moment::Slice(k), global, tri, &nodes, &mut out, &rays);
+                    out[0]
                 }
                 ShadingMode::Undersampled => {
                     let frame = &prepared.shade_frames[tri.mesh as usize];
                     let mut shaded = false;
                     let color = s.cache.lookup(local, bary, |nodes, out| {
                         shaded = true;
-                        shade_nodes(prepared, frame, tri.mesh, tri.vertices, nodes, out);
+                        shade_points(prepared, frame, Moment::Shade, global, tri, nodes, out, &rays);
                     });
                     if shaded {
                         s.shading_per_pixel[p] += node_count;
@@ -145,6 +154,7 @@ fn render_bucket(prepared: &Prepared<'_>, options: &RenderOptions, index: usize,
             s.colors[i] = color.extend(1.0);
         }
     }
+    stats.shadow_rays = rays.get();
     if options.shading == ShadingMode::Undersampled {
         stats.shading_samples = s.cache.nodes_shaded() - nodes_before;
         stats.cache_bytes = s.cache.bytes();
@@ -210,24 +220,31 @@ fn material<'a>(prepared: &'a Prepared<'_>, mesh: u32) -> &'a streak_shade::Mate
     &scene.materials[scene.meshes[mesh as usize].material]
 }
 
-/// Regular shading of one sample.
-fn shade_at(prepared: &Prepared<'_>, frame: &MeshFrame<'_>, mesh: u32, vertices: [u32; 3], b: Vec3) -> Vec3 {
-    let c = corners(frame, vertices);
-    shade(material(prepared, mesh), &prepared.scene.lights, &shading_point(frame, &c, b))
-}
-
-/// Undersampled shading of a triangle's subdivision nodes.
-fn shade_nodes(
+/// Shades points of one triangle given by barycentrics, at one moment: a single
+/// visible sample (regular) or the subdivision nodes (undersampled). Both modes run
+/// this same code.
+#[expect(clippy::too_many_arguments, reason = "the shading context of one triangle at one moment")]
+fn shade_points(
     prepared: &Prepared<'_>,
     frame: &MeshFrame<'_>,
-    mesh: u32,
-    vertices: [u32; 3],
-    nodes: &[Vec3],
+    moment: Moment,
+    global: u32,
+    tri: Triangle,
+    points: &[Vec3],
     out: &mut [Vec3],
+    rays: &Cell<u64>,
 ) {
-    let c = corners(frame, vertices);
-    let m = material(prepared, mesh);
-    for (node, o) in nodes.iter().zip(out.iter_mut()) {
-        *o = shade(m, &prepared.scene.lights, &shading_point(frame, &c, *node));
+    let c = corners(frame, tri.vertices);
+    let m = material(prepared, tri.mesh);
+    let lights = &prepared.scene.lights;
+    for (b, o) in points.iter().zip(out.iter_mut()) {
+        let point = shading_point(frame, &c, *b);
+        *o = match &prepared.shadows {
+            Some(bvh) => {
+                let query = ShadowQuery { bvh, prepared, moment, ignore: global, rays };
+                shade_occluded(m, lights, &point, &query)
+            }
+            None => shade_occluded(m, lights, &point, &Unoccluded),
+        };
     }
 }

@@ -12,7 +12,9 @@
 //!   coordinates in the [`streak_cache::ShadingCache`].
 //!
 //! Both modes use the same visibility samples and the same shader
-//! ([`streak_shade::shade`]), so their difference is shading alone.
+//! ([`streak_shade::shade_occluded`], with hard shadows from ray-traced shadow rays
+//! against the geometry *as it is at the shading moment*), so their difference is
+//! shading alone.
 //!
 //! The frame is rendered bucket by bucket in parallel (rayon). Each bucket:
 //! 1. takes the triangles whose screen-space motion bounds overlap it (binned once
@@ -37,6 +39,7 @@
 
 mod bucket;
 mod prepare;
+mod shadow;
 mod stats;
 
 pub use stats::{Seconds, Stats};
@@ -103,6 +106,8 @@ pub struct RenderOptions {
     /// Pixels a linearized vertex path may deviate from the exact one; 0 evaluates
     /// every vertex exactly at every slice.
     pub motion_tolerance: f32,
+    /// Trace shadow rays towards shadow-casting lights.
+    pub shadows: bool,
 }
 
 impl Default for RenderOptions {
@@ -121,6 +126,7 @@ impl Default for RenderOptions {
             seed: 0,
             filter: Filter::default(),
             motion_tolerance: 0.1,
+            shadows: true,
         }
     }
 }

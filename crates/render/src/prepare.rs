@@ -76,6 +76,8 @@ pub(crate) struct Prepared<'s> {
     knots: Vec<Knot>,
     /// Triangle ids per bucket, ascending.
     pub bins: Vec<Vec<u32>>,
+    /// Shadow rays, when any light casts shadows and they are enabled.
+    pub shadows: Option<crate::shadow::ShadowBvh>,
 }
 
 impl<'s> Prepared<'s> {
@@ -128,9 +130,16 @@ impl<'s> Prepared<'s> {
             knot_start: Vec::new(),
             knots: Vec::new(),
             bins: vec![Vec::new(); grid.len()],
+            shadows: None,
         };
         let bounds = prepared.linearize_and_bound(options.motion_tolerance);
         prepared.bin(&bounds, options.filter.radius);
+        let casts = |l: &streak_shade::Light| match l {
+            streak_shade::Light::Distant { shadows, .. } | streak_shade::Light::Sphere { shadows, .. } => *shadows,
+        };
+        if options.shadows && scene.lights.iter().any(casts) {
+            prepared.shadows = Some(crate::shadow::ShadowBvh::build(&prepared));
+        }
         prepared
     }
 

@@ -36,6 +36,8 @@ pub struct Stats {
     pub visible_samples: u64,
     /// Shader evaluations.
     pub shading_samples: u64,
+    /// Shadow rays traced.
+    pub shadow_rays: u64,
     pub cache_peak_bytes: usize,
     /// Vertices whose path was linearized, and the linear segments they use.
     pub linearized_vertices: u64,
@@ -81,6 +83,7 @@ impl Stats {
             s.sample_tests += b.sample_tests;
             s.visible_samples += b.visible_samples;
             s.shading_samples += b.shading_samples;
+            s.shadow_rays += b.shadow_rays;
             s.cache_peak_bytes = s.cache_peak_bytes.max(b.cache_bytes);
         }
         s

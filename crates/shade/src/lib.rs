@@ -75,31 +75,75 @@ impl Material {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Light {
     /// Light arriving from infinitely far away, travelling along `direction`.
-    Distant { direction: Vec3, radiance: Vec3 },
+    Distant { direction: Vec3, radiance: Vec3, shadows: bool },
     /// A spherical light of `radius` at `position` with emitted radiance `radiance`.
-    Sphere { position: Vec3, radius: f32, radiance: Vec3 },
+    Sphere { position: Vec3, radius: f32, radiance: Vec3, shadows: bool },
+}
+
+/// Light arriving at a point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Incident {
+    /// Unit direction from the point towards the light.
+    pub direction: Vec3,
+    /// Irradiance on a surface facing the light.
+    pub irradiance: Vec3,
+    /// Distance to the light's surface (infinite for distant lights).
+    pub distance: f32,
+    pub shadows: bool,
+}
+
+/// Whether the way from a point towards a light is blocked: the renderer's shadow
+/// rays.
+pub trait Occlusion {
+    /// True when something lies on the segment `origin + t * direction`,
+    /// `0 < t < distance` (`direction` is unit length; `distance` may be infinite).
+    fn occluded(&self, origin: Vec3, direction: Vec3, distance: f32) -> bool;
+}
+
+/// Nothing ever casts a shadow.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Unoccluded;
+
+impl Occlusion for Unoccluded {
+    fn occluded(&self, _: Vec3, _: Vec3, _: f32) -> bool {
+        false
+    }
 }
 
 impl Light {
     /// A `DistantLight`: `direction` is where the light travels (USD: the light's -Z).
     #[must_use]
     pub fn distant(direction: Vec3, color: Vec3, intensity: f32, exposure: f32) -> Self {
-        Self::Distant { direction: direction.normalize_or(Vec3::NEG_Z), radiance: color * intensity * exposure.exp2() }
+        Self::Distant {
+            direction: direction.normalize_or(Vec3::NEG_Z),
+            radiance: color * intensity * exposure.exp2(),
+            shadows: true,
+        }
     }
 
     /// A `SphereLight`.
     #[must_use]
     pub fn sphere(position: Vec3, radius: f32, color: Vec3, intensity: f32, exposure: f32) -> Self {
-        Self::Sphere { position, radius: radius.max(0.0), radiance: color * intensity * exposure.exp2() }
+        Self::Sphere { position, radius: radius.max(0.0), radiance: color * intensity * exposure.exp2(), shadows: true }
     }
 
-    /// Direction from `p` towards the light and the irradiance it delivers to a surface
-    /// facing it, or `None` when `p` is inside the light.
+    /// The same light, casting shadows or not (USD `inputs:shadow:enable`).
     #[must_use]
-    pub fn incident(&self, p: Vec3) -> Option<(Vec3, Vec3)> {
+    pub fn with_shadows(mut self, enable: bool) -> Self {
+        match &mut self {
+            Self::Distant { shadows, .. } | Self::Sphere { shadows, .. } => *shadows = enable,
+        }
+        self
+    }
+
+    /// The light arriving at `p`, or `None` when `p` is inside the light.
+    #[must_use]
+    pub fn incident(&self, p: Vec3) -> Option<Incident> {
         match *self {
-            Self::Distant { direction, radiance } => Some((-direction, radiance)),
-            Self::Sphere { position, radius, radiance } => {
+            Self::Distant { direction, radiance, shadows } => {
+                Some(Incident { direction: -direction, irradiance: radiance, distance: f32::INFINITY, shadows })
+            }
+            Self::Sphere { position, radius, radiance, shadows } => {
                 let d = position - p;
                 let dist2 = d.length_squared();
                 if dist2 <= radius * radius || dist2 == 0.0 {
@@ -108,7 +152,13 @@ impl Light {
                 // Solid angle of a small sphere: pi r^2 / d^2 (a point light when r = 0
                 // would deliver nothing, so treat radius 0 as a unit-area emitter).
                 let area = if radius > 0.0 { PI * radius * radius } else { 1.0 };
-                Some((d / dist2.sqrt(), radiance * (area / dist2)))
+                let dist = dist2.sqrt();
+                Some(Incident {
+                    direction: d / dist,
+                    irradiance: radiance * (area / dist2),
+                    distance: dist - radius,
+                    shadows,
+                })
             }
         }
     }
@@ -126,15 +176,24 @@ pub struct ShadingPoint {
     pub to_eye: Vec3,
 }
 
-/// Outgoing radiance towards the eye.
+/// Outgoing radiance towards the eye, without shadows.
 #[must_use]
 pub fn shade(material: &Material, lights: &[Light], point: &ShadingPoint) -> Vec3 {
+    shade_occluded(material, lights, point, &Unoccluded)
+}
+
+/// Outgoing radiance towards the eye, with each shadow-casting light's visibility
+/// from `occlusion`.
+#[must_use]
+pub fn shade_occluded(material: &Material, lights: &[Light], point: &ShadingPoint, occlusion: &impl Occlusion) -> Vec3 {
+    let lit = |i: &Incident| !(i.shadows && occlusion.occluded(point.position, i.direction, i.distance));
     let mut out = material.emissive;
     match (material.model, point.tangent) {
         (Model::Hair, Some(t)) => {
             let exponent = material.specular_exponent();
             for light in lights {
-                let Some((wi, e)) = light.incident(point.position) else { continue };
+                let Some(incident) = light.incident(point.position).filter(lit) else { continue };
+                let (wi, e) = (incident.direction, incident.irradiance);
                 let t_l = t.dot(wi).clamp(-1.0, 1.0);
                 let t_e = t.dot(point.to_eye).clamp(-1.0, 1.0);
                 let sin_l = (1.0 - t_l * t_l).max(0.0).sqrt();
@@ -152,9 +211,10 @@ pub fn shade(material: &Material, lights: &[Light], point: &ShadingPoint) -> Vec
             let exponent = material.specular_exponent();
             let has_specular = material.specular != Vec3::ZERO;
             for light in lights {
-                let Some((wi, e)) = light.incident(point.position) else { continue };
+                let Some(incident) = light.incident(point.position) else { continue };
+                let (wi, e) = (incident.direction, incident.irradiance);
                 let cos = n.dot(wi);
-                if cos <= 0.0 {
+                if cos <= 0.0 || !lit(&incident) {
                     continue;
                 }
                 let mut f = material.diffuse * FRAC_1_PI;
@@ -207,10 +267,27 @@ mod tests {
     fn sphere_light_falls_off_with_distance_squared() {
         let l = Light::sphere(Vec3::new(0.0, 0.0, 2.0), 0.1, Vec3::ONE, 1.0, 0.0);
         let far = Light::sphere(Vec3::new(0.0, 0.0, 4.0), 0.1, Vec3::ONE, 1.0, 0.0);
-        let (_, e1) = l.incident(Vec3::ZERO).expect("outside");
-        let (_, e2) = far.incident(Vec3::ZERO).expect("outside");
+        let e1 = l.incident(Vec3::ZERO).expect("outside").irradiance;
+        let e2 = far.incident(Vec3::ZERO).expect("outside").irradiance;
         assert!((e1.x / e2.x - 4.0).abs() < 1e-4);
         assert!(l.incident(Vec3::new(0.0, 0.0, 2.05)).is_none());
+    }
+
+    #[test]
+    fn occluded_lights_contribute_nothing_unless_they_cast_no_shadows() {
+        struct Blocked;
+        impl Occlusion for Blocked {
+            fn occluded(&self, _: Vec3, _: Vec3, distance: f32) -> bool {
+                distance > 1.0
+            }
+        }
+        let m = Material { diffuse: Vec3::ONE, emissive: Vec3::splat(0.25), ..Material::default() };
+        let far = Light::distant(Vec3::NEG_Z, Vec3::ONE, 1.0, 0.0);
+        let near = Light::sphere(Vec3::new(0.0, 0.0, 1.0), 0.05, Vec3::ONE, 10.0, 0.0);
+        let p = point(Vec3::Z);
+        assert_eq!(shade_occluded(&m, &[far], &p, &Blocked), Vec3::splat(0.25));
+        assert_eq!(shade_occluded(&m, &[far.with_shadows(false)], &p, &Blocked), shade(&m, &[far], &p));
+        assert_eq!(shade_occluded(&m, &[near], &p, &Blocked), shade(&m, &[near], &p));
     }
 
     #[test]

@@ -741,15 +741,22 @@ impl Reader<'_> {
         if input("enableColorTemperature")?.is_some_and(|(v, _)| values::boolean(&v) == Some(true)) {
             warnings.push(format!("{p}: enableColorTemperature is not supported; using inputs:color alone"));
         }
+        // UsdLuxShadowAPI's `inputs:shadow:enable`, true by default.
+        let shadows = match input("shadow:enable")? {
+            None => true,
+            Some((v, attr)) => {
+                values::boolean(&v).ok_or_else(|| attr.invalid(format!("expected a bool, got {}", values::kind(&v))))?
+            }
+        };
         self.warnings.extend(warnings);
         if distant {
             let direction = m.transform_vector3(DVec3::NEG_Z).as_vec3();
-            return Ok(Light::distant(direction, color, intensity, exposure));
+            return Ok(Light::distant(direction, color, intensity, exposure).with_shadows(shadows));
         }
         let radius = number("radius", 0.5)?;
         let scale = (m.x_axis.truncate().length() + m.y_axis.truncate().length() + m.z_axis.truncate().length()) / 3.0;
         let position = m.transform_point3(DVec3::ZERO).as_vec3();
-        Ok(Light::sphere(position, radius * scale as f32, color, intensity, exposure))
+        Ok(Light::sphere(position, radius * scale as f32, color, intensity, exposure).with_shadows(shadows))
     }
 }
 

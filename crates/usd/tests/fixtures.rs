@@ -75,7 +75,7 @@ fn triangle_is_a_lit_static_triangle_filling_the_view() {
     assert!(area_fraction > 0.3, "{area_fraction}");
 
     assert_eq!(report.lights, ["/World/Sun"]);
-    let [Light::Distant { direction, radiance }] = scene.lights[..] else {
+    let [Light::Distant { direction, radiance, .. }] = scene.lights[..] else {
         panic!("one distant light: {:?}", scene.lights)
     };
     assert!(close(direction, Vec3::new(0.0, -1.0, -1.0).normalize(), 1e-6), "{direction}");
@@ -227,13 +227,13 @@ fn features_topology_normals_and_transforms() {
 fn features_lights_and_materials() {
     let Loaded { scene, report } = open("features.usda");
     assert_eq!(report.lights, ["/World/Bulb", "/World/OldSun"]);
-    let Light::Sphere { position, radius, radiance } = scene.lights[0] else { panic!("{:?}", scene.lights) };
+    let Light::Sphere { position, radius, radiance, .. } = scene.lights[0] else { panic!("{:?}", scene.lights) };
     assert!(close(position, Vec3::new(0.0, 3.0, 0.0), 1e-6));
     assert_eq!(radius, 0.25);
     // intensity 10 * 2^exposure(1) * colour.
     assert!(close(radiance, Vec3::new(20.0, 10.0, 5.0), 1e-5));
     // Un-prefixed `intensity` / `color`, rotated 90 degrees about Y: travels along -X.
-    let Light::Distant { direction, radiance } = scene.lights[1] else { panic!("{:?}", scene.lights) };
+    let Light::Distant { direction, radiance, .. } = scene.lights[1] else { panic!("{:?}", scene.lights) };
     assert!(close(direction, Vec3::NEG_X, 1e-6), "{direction}");
     assert!(close(radiance, Vec3::new(1.5, 1.5, 3.0), 1e-6));
 

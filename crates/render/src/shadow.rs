@@ -1,0 +1,254 @@
+//! Shadow rays: a bounding volume hierarchy over every triangle's world-space motion
+//! bounds. A ray cast at a moment tests the triangles as they are at that moment, so
+//! moving geometry casts moving shadows and regular shading (every sample at its own
+//! time) sees the shadow of that time.
+
+use crate::prepare::{MeshFrame, Prepared};
+use glam::Vec3;
+use std::cell::Cell;
+
+/// The moments at which shading happens.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Moment {
+    /// A time slice (regular shading).
+    Slice(u32),
+    /// The undersampled shading moment.
+    Shade,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    min: Vec3,
+    max: Vec3,
+    /// Leaf: first index into `order`; interior: index of the left child (the right
+    /// child follows it).
+    start: u32,
+    /// Triangles in a leaf; 0 for interior nodes.
+    count: u32,
+}
+
+/// The hierarchy. Triangles are global triangle ids of [`Prepared::triangles`].
+#[derive(Debug, Default)]
+pub(crate) struct ShadowBvh {
+    nodes: Vec<Node>,
+    order: Vec<u32>,
+    /// Rays start this far along their direction, against self-intersection.
+    epsilon: f32,
+}
+
+const LEAF_SIZE: usize = 4;
+
+impl ShadowBvh {
+    /// Builds over the world-space bounds of every triangle across all shading
+    /// moments (every slice and the undersampled shading moment).
+    pub fn build(prepared: &Prepared<'_>) -> Self {
+        let scene = prepared.scene;
+        // Per-vertex bounds over the moments, mesh by mesh.
+        let mut vertex_bounds: Vec<Vec<(Vec3, Vec3)>> = Vec::with_capacity(scene.meshes.len());
+        for (m, mesh) in scene.meshes.iter().enumerate() {
+            let mut b = vec![(Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)); mesh.points.len()];
+            let frames = prepared.frames[m].iter().chain(std::iter::once(&prepared.shade_frames[m]));
+            for f in frames {
+                for (v, bv) in b.iter_mut().enumerate() {
+                    let p = world_vertex(f, v as u32);
+                    *bv = (bv.0.min(p), bv.1.max(p));
+                }
+            }
+            vertex_bounds.push(b);
+        }
+        let mut items: Vec<(u32, Vec3, Vec3)> = Vec::with_capacity(prepared.triangles.len());
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for (t, tri) in prepared.triangles.iter().enumerate() {
+            let vb = &vertex_bounds[tri.mesh as usize];
+            let (mut a, mut b) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+            for &v in &tri.vertices {
+                a = a.min(vb[v as usize].0);
+                b = b.max(vb[v as usize].1);
+            }
+            if a.is_finite() && b.is_finite() {
+                items.push((t as u32, a, b));
+                lo = lo.min(a);
+                hi = hi.max(b);
+            }
+        }
+        let extent = if lo.x <= hi.x { (hi - lo).max_element() } else { 1.0 };
+        let mut bvh = Self {
+            nodes: Vec::with_capacity(2 * items.len() / LEAF_SIZE + 1),
+            order: Vec::new(),
+            epsilon: 1e-5 * extent,
+        };
+        if !items.is_empty() {
+            bvh.nodes.push(Node { min: lo, max: hi, start: 0, count: 0 });
+            bvh.split(0, &mut items);
+        }
+        bvh.order = items.iter().map(|i| i.0).collect();
+        bvh
+    }
+
+    /// Splits node `index` holding `items` (which start at `offset` in the final
+    /// order) by the median of the longest axis of their centres.
+    fn split(&mut self, root: usize, items: &mut [(u32, Vec3, Vec3)]) {
+        // (node, first item, item count), depth-first.
+        let mut stack = vec![(root, 0usize, items.len())];
+        while let Some((node, first, len)) = stack.pop() {
+            let slice = &mut items[first..first + len];
+            if len <= LEAF_SIZE {
+                self.nodes[node].start = first as u32;
+                self.nodes[node].count = len as u32;
+                continue;
+            }
+            let (mut clo, mut chi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+            for it in slice.iter() {
+                let c = it.1 + it.2;
+                clo = clo.min(c);
+                chi = chi.max(c);
+            }
+            let axis = (chi - clo).max_position();
+            let mid = len / 2;
+            slice.select_nth_unstable_by(mid, |a, b| (a.1[axis] + a.2[axis]).total_cmp(&(b.1[axis] + b.2[axis])));
+            let left = self.nodes.len();
+            for (part, range) in [(0, 0..mid), (1, mid..len)] {
+                let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+                for it in &slice[range.clone()] {
+                    lo = lo.min(it.1);
+                    hi = hi.max(it.2);
+                }
+                self.nodes.push(Node { min: lo, max: hi, start: 0, count: 0 });
+                stack.push((left + part, first + range.start, range.len()));
+            }
+            self.nodes[node].start = left as u32;
+        }
+    }
+
+    /// True when a triangle other than `ignore`, as it is at `moment`, crosses the ray
+    /// from `origin` along unit `direction` before `distance`.
+    pub fn occluded(
+        &self,
+        prepared: &Prepared<'_>,
+        moment: Moment,
+        ignore: u32,
+        origin: Vec3,
+        direction: Vec3,
+        distance: f32,
+    ) -> bool {
+        if self.nodes.is_empty() {
+            return false;
+        }
+        let origin = origin + direction * self.epsilon;
+        let inv = direction.recip();
+        let mut stack = [0u32; 64];
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let node = self.nodes[stack[top] as usize];
+            if !hits_box(node.min, node.max, origin, inv, distance) {
+                continue;
+            }
+            if node.count == 0 {
+                if top + 2 > stack.len() {
+                    // Deeper than any balanced tree of u32 triangles: cannot happen.
+                    return false;
+                }
+                stack[top] = node.start;
+                stack[top + 1] = node.start + 1;
+                top += 2;
+                continue;
+            }
+            for &t in &self.order[node.start as usize..(node.start + node.count) as usize] {
+                if t == ignore {
+                    continue;
+                }
+                let tri = prepared.triangles[t as usize];
+                let frame = match moment {
+                    Moment::Slice(k) => &prepared.frames[tri.mesh as usize][k as usize],
+                    Moment::Shade => &prepared.shade_frames[tri.mesh as usize],
+                };
+                let [a, b, c] = tri.vertices.map(|v| world_vertex(frame, v));
+                if intersects(a, b, c, origin, direction, distance) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+}
+
+#[inline]
+fn world_vertex(frame: &MeshFrame<'_>, v: u32) -> Vec3 {
+    frame.world_from_object.transform_point3(frame.points.eval(v as usize))
+}
+
+/// Slab test of the ray against a box, for `0 <= t <= distance`.
+#[inline]
+fn hits_box(min: Vec3, max: Vec3, origin: Vec3, inv: Vec3, distance: f32) -> bool {
+    let t0 = (min - origin) * inv;
+    let t1 = (max - origin) * inv;
+    let near = t0.min(t1).max_element().max(0.0);
+    let far = t0.max(t1).min_element().min(distance);
+    near <= far
+}
+
+/// Moller-Trumbore: does the ray hit triangle `abc` at `0 < t < distance`?
+#[inline]
+fn intersects(a: Vec3, b: Vec3, c: Vec3, origin: Vec3, direction: Vec3, distance: f32) -> bool {
+    let e1 = b - a;
+    let e2 = c - a;
+    let p = direction.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() < 1e-12 {
+        return false;
+    }
+    let inv_det = 1.0 / det;
+    let s = origin - a;
+    let u = s.dot(p) * inv_det;
+    if !(0.0..=1.0).contains(&u) {
+        return false;
+    }
+    let q = s.cross(e1);
+    let v = direction.dot(q) * inv_det;
+    if v < 0.0 || u + v > 1.0 {
+        return false;
+    }
+    let t = e2.dot(q) * inv_det;
+    t > 0.0 && t < distance
+}
+
+/// The renderer's [`streak_shade::Occlusion`] for one shading point.
+pub(crate) struct ShadowQuery<'a, 's> {
+    pub bvh: &'a ShadowBvh,
+    pub prepared: &'a Prepared<'s>,
+    pub moment: Moment,
+    pub ignore: u32,
+    pub rays: &'a Cell<u64>,
+}
+
+impl streak_shade::Occlusion for ShadowQuery<'_, '_> {
+    fn occluded(&self, origin: Vec3, direction: Vec3, distance: f32) -> bool {
+        self.rays.set(self.rays.get() + 1);
+        self.bvh.occluded(self.prepared, self.moment, self.ignore, origin, direction, distance)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ray_triangle_hits_inside_and_misses_outside() {
+        let (a, b, c) = (Vec3::ZERO, Vec3::X, Vec3::Y);
+        let o = Vec3::new(0.2, 0.2, 1.0);
+        assert!(intersects(a, b, c, o, Vec3::NEG_Z, 10.0));
+        assert!(!intersects(a, b, c, o, Vec3::NEG_Z, 0.5), "beyond the distance");
+        assert!(!intersects(a, b, c, o, Vec3::Z, 10.0), "behind the origin");
+        assert!(!intersects(a, b, c, Vec3::new(0.8, 0.8, 1.0), Vec3::NEG_Z, 10.0));
+    }
+
+    #[test]
+    fn box_slab_test() {
+        let (lo, hi) = (Vec3::splat(-1.0), Vec3::splat(1.0));
+        let d = Vec3::new(1.0, 0.0, 0.0);
+        assert!(hits_box(lo, hi, Vec3::new(-5.0, 0.0, 0.0), d.recip(), 10.0));
+        assert!(!hits_box(lo, hi, Vec3::new(-5.0, 0.0, 0.0), d.recip(), 3.0));
+        assert!(!hits_box(lo, hi, Vec3::new(-5.0, 2.0, 0.0), d.recip(), 10.0));
+    }
+}
