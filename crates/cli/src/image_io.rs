@@ -18,8 +18,7 @@ pub fn write_exr(path: &Path, film: &Film) -> std::result::Result<(), String> {
         channel("cost.sampleTests", film.sample_tests.clone()),
         channel("cost.shaderEvals", film.shading.clone()),
     ]));
-    let mut attributes = LayerAttributes::default();
-    attributes.software_name = Some(Text::from("streak"));
+    let attributes = LayerAttributes { software_name: Some(Text::from("streak")), ..LayerAttributes::default() };
     let layer = Layer::new((film.width as usize, film.height as usize), attributes, Encoding::FAST_LOSSLESS, channels);
     Image::from_layer(layer).write().to_file(path).map_err(|e| format!("{}: cannot write EXR: {e}", path.display()))
 }

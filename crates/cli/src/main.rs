@@ -35,7 +35,15 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if e.use_stderr() && e.kind() != clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            eprintln!("streak: error: {}", usage_error(&e));
+            return ExitCode::from(2);
+        }
+        // --help, --version (stdout, exit 0); no subcommand (help on stderr, exit 2).
+        Err(e) => e.exit(),
+    };
     let result = match cli.command {
         Command::Render(args) => render::run(&args),
         Command::Compare(args) => compare::run(&args),
@@ -48,4 +56,19 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// clap's message for a bad command line on one line: everything before the usage
+/// block (`--help` shows that), its lines joined with "; ".
+fn usage_error(e: &clap::Error) -> String {
+    let text = e.to_string();
+    let mut message = String::new();
+    let lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
+    for line in lines.take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information")) {
+        if !message.is_empty() {
+            message.push_str(if message.ends_with(':') { " " } else { "; " });
+        }
+        message.push_str(line.strip_prefix("error: ").unwrap_or(line));
+    }
+    if message.is_empty() { "invalid command line".to_owned() } else { message }
 }

@@ -121,10 +121,10 @@ pub fn load_scene(path: Option<&Path>, frame: Option<f64>, camera: Option<&str>)
             if let Some(f) = frame {
                 scene.frame = f;
             }
-            if let Some(c) = camera {
-                if scene.camera.as_ref().is_none_or(|cam| cam.path != c) {
-                    return Err(format!("{}: no camera '{c}' (it has /Camera)", scene.source));
-                }
+            if let Some(c) = camera
+                && scene.camera.as_ref().is_none_or(|cam| cam.path != c)
+            {
+                return Err(format!("{}: no camera '{c}' (it has /Camera)", scene.source));
             }
             Ok(scene)
         }

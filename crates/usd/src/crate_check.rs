@@ -166,7 +166,9 @@ impl Values {
         const INLINED: u64 = 1 << 62;
         const ARRAY: u64 = 1 << 63;
         let payload = raw & ((1 << 48) - 1);
-        if raw & INLINED != 0 || payload == 0 || depth > 16 {
+        // openusd tests the array bit before the inlined one: a rep with both set is
+        // read as an array at `payload`, so it must be bounded like one.
+        if (raw & INLINED != 0 && raw & ARRAY == 0) || payload == 0 || depth > 16 {
             return Ok(());
         }
         if payload >= self.len {

@@ -75,8 +75,11 @@
 //! the file and, where known, the prim and attribute; nothing panics on bad input.
 //! openusd 0.6 does panic on some corrupt crate files (index out of bounds,
 //! `todo!()` for old versions), so the read runs under [`std::panic::catch_unwind`]
-//! and a panic becomes a [`UsdError::Parse`] (the process's panic hook still reports
-//! it on stderr, as for any panic). openusd also sizes buffers from counts in the
+//! and a panic becomes a [`UsdError::Parse`]. While the read runs, the panic hook is
+//! silenced on the loading thread only (a filtering hook is installed around
+//! [`load`] and the previous one restored afterwards, even when the read panics), so
+//! the error stays one line and this library prints nothing; panics on other
+//! threads are reported as usual. openusd also sizes buffers from counts in the
 //! file, and a failed allocation aborts rather than panics; so a root `.usdc` layer's
 //! table of contents, structural sections and every value's element count are first
 //! checked against the file's size. Not covered: crate layers reached through
@@ -210,7 +213,11 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded, UsdError> {
         }
         reader::read(stage_path, &file, options)
     });
-    match std::panic::catch_unwind(read) {
+    let result = {
+        let _quiet = quiet_panic::Guard::new();
+        std::panic::catch_unwind(read)
+    };
+    match result {
         Ok(result) => result,
         Err(payload) => {
             let what = payload
@@ -219,6 +226,137 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded, UsdError> {
                 .or_else(|| payload.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".to_owned());
             Err(UsdError::Parse { file, message: error::one_line(&format!("the USD reader failed: {what}")) })
+        }
+    }
+}
+
+/// Silences the panic hook on the current thread while a [`Guard`](quiet_panic::Guard)
+/// lives, so that a panic caught by [`load`] does not print "thread ... panicked at
+/// ..." on stderr.
+///
+/// The process has one panic hook. The first live guard (of any thread) replaces it
+/// with a filter that forwards to the previous hook unless the panicking thread is
+/// inside a guard; the last guard to drop puts the previous hook back. Loading runs
+/// on the caller's thread (openusd spawns none), so the filter silences exactly the
+/// panics that `catch_unwind` turns into errors, and concurrent loads on several
+/// threads share one filter. A hook that other code installs while a load is running
+/// is replaced when the last guard drops.
+mod quiet_panic {
+    use std::cell::Cell;
+    use std::panic::PanicHookInfo;
+    use std::sync::{Arc, Mutex, PoisonError};
+
+    type Hook = Box<dyn Fn(&PanicHookInfo<'_>) + Sync + Send + 'static>;
+
+    thread_local! {
+        static QUIET: Cell<bool> = const { Cell::new(false) };
+    }
+
+    struct Shared {
+        /// Live guards on all threads.
+        guards: usize,
+        /// The hook the filter forwards to; `Some` while the filter is installed.
+        previous: Option<Arc<Hook>>,
+    }
+
+    static SHARED: Mutex<Shared> = Mutex::new(Shared { guards: 0, previous: None });
+
+    fn shared() -> std::sync::MutexGuard<'static, Shared> {
+        // Nothing panics while the lock is held, but a poisoned lock is still usable.
+        SHARED.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// Restores the thread's previous quietness (guards nest) and, when it is the
+    /// last one, the previous panic hook, on drop.
+    #[derive(Debug)]
+    pub(crate) struct Guard {
+        was_quiet: bool,
+        counted: bool,
+    }
+
+    impl Guard {
+        pub(crate) fn new() -> Self {
+            let was_quiet = QUIET.replace(true);
+            // The hook cannot be changed from a panicking thread (a load from a
+            // `Drop` during unwinding): the panic message is then printed as usual.
+            if std::thread::panicking() {
+                QUIET.set(was_quiet);
+                return Self { was_quiet, counted: false };
+            }
+            let mut shared = shared();
+            if shared.previous.is_none() {
+                let previous = Arc::new(std::panic::take_hook());
+                let forward = Arc::clone(&previous);
+                std::panic::set_hook(Box::new(move |info| {
+                    if !QUIET.try_with(Cell::get).unwrap_or(false) {
+                        forward(info);
+                    }
+                }));
+                shared.previous = Some(previous);
+            }
+            shared.guards += 1;
+            Self { was_quiet, counted: true }
+        }
+    }
+
+    impl Drop for Guard {
+        fn drop(&mut self) {
+            QUIET.set(self.was_quiet);
+            if !self.counted {
+                return;
+            }
+            let mut shared = shared();
+            shared.guards -= 1;
+            // From a panicking thread the filter stays installed; it forwards every
+            // panic outside a guard, and the next guard reuses it.
+            if shared.guards > 0 || std::thread::panicking() {
+                return;
+            }
+            if let Some(previous) = shared.previous.take() {
+                // Dropping the filter releases its reference to the previous hook.
+                drop(std::panic::take_hook());
+                match Arc::try_unwrap(previous) {
+                    Ok(hook) => std::panic::set_hook(hook),
+                    Err(previous) => std::panic::set_hook(Box::new(move |info| previous(info))),
+                }
+            }
+        }
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+        use std::sync::atomic::{AtomicUsize, Ordering};
+
+        static CALLS: AtomicUsize = AtomicUsize::new(0);
+
+        /// One test touches the process's hook (the test harness runs tests on
+        /// several threads, and other tests of this crate may panic on purpose).
+        #[test]
+        fn silences_only_inside_a_guard_and_restores_the_hook() {
+            let original = std::panic::take_hook();
+            std::panic::set_hook(Box::new(|_| {
+                CALLS.fetch_add(1, Ordering::SeqCst);
+            }));
+            let before = CALLS.load(Ordering::SeqCst);
+            let caught = {
+                let _outer = Guard::new();
+                let _inner = Guard::new();
+                std::panic::catch_unwind(|| panic!("silenced")).is_err()
+            };
+            let inside = CALLS.load(Ordering::SeqCst);
+            let quiet_after = QUIET.get();
+            let filter_removed = shared().previous.is_none();
+            // After the guards the counting hook is back and runs.
+            let caught_after = std::panic::catch_unwind(|| panic!("reported")).is_err();
+            let after = CALLS.load(Ordering::SeqCst);
+            std::panic::set_hook(original);
+
+            assert!(caught && caught_after);
+            assert_eq!(inside, before, "the hook ran inside a guard");
+            assert!(!quiet_after);
+            assert!(filter_removed);
+            assert!(after > inside, "the previous hook was not restored");
         }
     }
 }

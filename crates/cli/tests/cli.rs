@@ -1,0 +1,530 @@
+//! End-to-end tests of the `streak` binary: the command line and `--stats` JSON of
+//! DESIGN.md are a contract, and every failure is a one-line error naming the file,
+//! never a panic.
+//!
+//! Each test runs the built binary in its own temporary directory, at small
+//! resolutions and sample counts so that the whole file takes a few seconds.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const STREAK: &str = env!("CARGO_BIN_EXE_streak");
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures").join(name)
+}
+
+/// A fresh directory under the system's temporary directory, removed on drop.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(name: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("streak-cli-test-{name}-{}", std::process::id()));
+        // A directory left by a killed run of the same pid is stale.
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("create the temporary directory");
+        Self(dir)
+    }
+
+    fn join(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Runs `streak ARGS` in `dir`.
+fn streak<I, S>(dir: &Path, args: I) -> Output
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<std::ffi::OsStr>,
+{
+    Command::new(STREAK).args(args).current_dir(dir).env("RUST_BACKTRACE", "1").output().expect("run the streak binary")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn describe(out: &Output) -> String {
+    format!("status {:?}\n--- stdout\n{}--- stderr\n{}", out.status, text(&out.stdout), text(&out.stderr))
+}
+
+fn assert_success(out: &Output) {
+    assert!(out.status.success(), "expected success, got {}", describe(out));
+}
+
+/// A failure as the contract wants it: a non-zero exit that is neither a signal nor
+/// Rust's panic exit code, and exactly one line on stderr that contains `needle`
+/// (the file's name) and no panic message.
+fn assert_one_line_error(out: &Output, needle: &str) {
+    let code = out.status.code();
+    assert!(code.is_some(), "killed by a signal: {}", describe(out));
+    assert_ne!(code, Some(0), "expected failure: {}", describe(out));
+    assert_ne!(code, Some(101), "panic exit code: {}", describe(out));
+    let stderr = text(&out.stderr);
+    assert_eq!(stderr.lines().count(), 1, "stderr is not one line: {}", describe(out));
+    assert!(stderr.ends_with('\n'), "stderr line is not terminated: {}", describe(out));
+    assert!(stderr.starts_with("streak: error: "), "{}", describe(out));
+    assert!(!stderr.contains("panicked"), "{}", describe(out));
+    assert!(stderr.contains(needle), "stderr does not mention {needle:?}: {}", describe(out));
+}
+
+/// Every channel of an EXR's first layer, as f32, row by row from the top.
+struct Exr {
+    width: usize,
+    height: usize,
+    channels: BTreeMap<String, Vec<f32>>,
+}
+
+impl Exr {
+    fn read(path: &Path) -> Self {
+        let image = exr::prelude::read_all_flat_layers_from_file(path)
+            .unwrap_or_else(|e| panic!("{} is not a readable EXR: {e}", path.display()));
+        let layer = image.layer_data.first().expect("one layer");
+        let channels = layer
+            .channel_data
+            .list
+            .iter()
+            .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect::<Vec<_>>()))
+            .collect();
+        Self { width: layer.size.width(), height: layer.size.height(), channels }
+    }
+
+    fn channel(&self, name: &str) -> &[f32] {
+        self.channels.get(name).unwrap_or_else(|| panic!("no channel {name}"))
+    }
+
+    fn rgb(&self, x: usize, y: usize) -> [f32; 3] {
+        let i = y * self.width + x;
+        [self.channel("R")[i], self.channel("G")[i], self.channel("B")[i]]
+    }
+
+    fn is_black(&self, x: usize, y: usize) -> bool {
+        self.rgb(x, y) == [0.0; 3]
+    }
+
+    fn lit_pixels(&self) -> usize {
+        self.channel("R").iter().filter(|&&r| r > 0.01).count()
+    }
+
+    fn corners_black(&self) -> bool {
+        let (w, h) = (self.width - 1, self.height - 1);
+        [(0, 0), (w, 0), (0, h), (w, h)].into_iter().all(|(x, y)| self.is_black(x, y))
+    }
+
+    /// The bits of the named channels, for exact comparison.
+    fn bits(&self, names: &[&str]) -> Vec<Vec<u32>> {
+        names.iter().map(|n| self.channel(n).iter().map(|v| v.to_bits()).collect()).collect()
+    }
+}
+
+fn stats(path: &Path) -> serde_json::Value {
+    let json = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&json).unwrap_or_else(|e| panic!("{}: not JSON: {e}", path.display()))
+}
+
+fn uint(stats: &serde_json::Value, key: &str) -> u64 {
+    stats[key].as_u64().unwrap_or_else(|| panic!("stats.{key} is not an unsigned integer: {}", stats[key]))
+}
+
+fn os(path: &Path) -> &std::ffi::OsStr {
+    path.as_os_str()
+}
+
+/// Renders `scene` (the built-in one when `None`) into `dir/out`, quietly.
+fn render(dir: &TempDir, scene: Option<&Path>, out: &str, args: &[&str]) -> Output {
+    let mut all: Vec<std::ffi::OsString> = vec!["render".into()];
+    all.extend(scene.map(|s| s.as_os_str().to_owned()));
+    all.extend(["--quiet", "-o", out].map(Into::into));
+    all.extend(args.iter().map(Into::into));
+    streak(&dir.0, all)
+}
+
+#[test]
+fn render_without_a_scene_writes_the_builtin_fur_ball() {
+    let dir = TempDir::new("default");
+    let out = streak(&dir.0, ["render", "--res", "160x120", "--spp", "4", "--quiet", "--png", "p.png"]);
+    assert_success(&out);
+    assert!(out.stdout.is_empty() && out.stderr.is_empty(), "--quiet printed: {}", describe(&out));
+
+    let image = Exr::read(&dir.join("streak.exr"));
+    assert_eq!((image.width, image.height), (160, 120));
+    let names: Vec<&str> = image.channels.keys().map(String::as_str).collect();
+    for channel in ["R", "G", "B", "A", "Z", "cost.sampleTests", "cost.shaderEvals"] {
+        assert!(names.contains(&channel), "no {channel} channel in {names:?}");
+    }
+    let lit = image.lit_pixels();
+    assert!(lit > 160 * 120 / 20 && lit < 160 * 120, "{lit} lit pixels");
+    assert!(image.is_black(0, 0), "top-left corner is {:?}", image.rgb(0, 0));
+    assert!(image.channel("R").iter().all(|r| r.is_finite() && *r >= 0.0));
+    // Coverage and cost agree: no samples tested in an empty pixel means no coverage.
+    assert!(image.channel("cost.sampleTests").iter().any(|&c| c > 0.0));
+    assert!(image.channel("A").iter().all(|a| (0.0..=1.0 + 1e-6).contains(a)));
+
+    let png = image::open(dir.join("p.png")).expect("a readable PNG");
+    assert_eq!((png.width(), png.height()), (160, 120));
+}
+
+/// `fixtures/triangle.usda`: the triangle (-1,-1,0) (1,-1,0) (0,1,0) seen from
+/// (0,0,5) down -Z by a 35 mm lens with a 20.955 mm square aperture, static, lit by a
+/// DistantLight. Its pixel-space corners at `size` x `size`.
+fn triangle_in_pixels(size: f64) -> [[f64; 2]; 3] {
+    let scale = 35.0 / (5.0 * 20.955 / 2.0);
+    let px = |x: f64, y: f64| [(x * scale + 1.0) / 2.0 * size, (1.0 - y * scale) / 2.0 * size];
+    [px(-1.0, -1.0), px(1.0, -1.0), px(0.0, 1.0)]
+}
+
+/// Signed distance of `p` from the triangle's boundary in pixels, positive inside.
+fn inside_distance(tri: &[[f64; 2]; 3], p: [f64; 2]) -> f64 {
+    let mut d = f64::INFINITY;
+    for k in 0..3 {
+        let (a, b) = (tri[k], tri[(k + 1) % 3]);
+        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+        // The corners are clockwise on screen (y down), so inside is to the left.
+        let cross = ex * (p[1] - a[1]) - ey * (p[0] - a[0]);
+        d = d.min(-cross / ex.hypot(ey));
+    }
+    d
+}
+
+#[test]
+fn both_shading_modes_render_the_triangle_where_it_projects() {
+    let dir = TempDir::new("modes");
+    let scene = fixture("triangle.usda");
+    for mode in ["regular", "undersampled"] {
+        let out = render(&dir, Some(&scene), &format!("{mode}.exr"), &["--shading", mode, "--spp", "4"]);
+        assert_success(&out);
+    }
+    let tri = triangle_in_pixels(64.0);
+    for mode in ["regular", "undersampled"] {
+        let image = Exr::read(&dir.join(&format!("{mode}.exr")));
+        // The RenderSettings resolution.
+        assert_eq!((image.width, image.height), (64, 64));
+        assert!(image.corners_black(), "{mode}: a corner is lit");
+        let (mut inside, mut outside) = (0, 0);
+        for y in 0..64 {
+            for x in 0..64 {
+                let d = inside_distance(&tri, [x as f64 + 0.5, y as f64 + 0.5]);
+                if d > 1.0 {
+                    inside += 1;
+                    assert!(
+                        image.rgb(x, y)[0] > 0.01,
+                        "{mode}: ({x}, {y}) inside the triangle is {:?}",
+                        image.rgb(x, y)
+                    );
+                } else if d < -1.0 {
+                    outside += 1;
+                    assert!(image.is_black(x, y), "{mode}: ({x}, {y}) outside the triangle is {:?}", image.rgb(x, y));
+                }
+            }
+        }
+        assert!(inside > 700 && outside > 2800, "{inside} pixels inside, {outside} outside");
+        // Area 2 of a 2.99 x 2.99 view: 22 % of 4096 pixels.
+        let lit = image.lit_pixels();
+        assert!((800..=1030).contains(&lit), "{mode}: {lit} lit pixels");
+    }
+
+    let out = streak(&dir.0, ["compare", "regular.exr", "undersampled.exr", "--json"]);
+    assert_success(&out);
+    let diff: serde_json::Value = serde_json::from_slice(&out.stdout).expect("compare --json prints JSON");
+    let psnr = diff["psnr_db"].as_f64().expect("the modes differ, so psnr_db is a number");
+    assert!(psnr > 30.0, "regular vs undersampled: {psnr} dB");
+    for key in ["mse", "mean_abs_error", "max_abs_error"] {
+        assert!(diff[key].as_f64().is_some_and(|v| v >= 0.0), "{key}: {}", diff[key]);
+    }
+}
+
+#[test]
+fn stats_hold_every_contract_field() {
+    let dir = TempDir::new("stats");
+    let (w, h, spp) = (80u64, 60u64, 4u64);
+    let out =
+        render(&dir, Some(&fixture("fur.usdc")), "fur.exr", &["--res", "80x60", "--spp", "4", "--stats", "s.json"]);
+    assert_success(&out);
+    let s = stats(&dir.join("s.json"));
+
+    let resolution = s["resolution"].as_array().expect("resolution is an array");
+    assert_eq!(resolution.iter().map(serde_json::Value::as_u64).collect::<Vec<_>>(), [Some(w), Some(h)]);
+    assert_eq!(uint(&s, "spp"), spp);
+    assert_eq!(uint(&s, "time_slices"), spp, "time slices default to spp");
+    // 32-pixel buckets.
+    assert_eq!(uint(&s, "buckets"), w.div_ceil(32) * h.div_ceil(32));
+    let triangles = uint(&s, "triangles");
+    assert!(triangles > 1000, "{triangles} triangles");
+    let instances = uint(&s, "triangle_instances");
+    assert!(instances > 0 && instances <= triangles * spp * uint(&s, "buckets"), "{instances} instances");
+    let (tests, visible, shaded) = (uint(&s, "sample_tests"), uint(&s, "visible_samples"), uint(&s, "shading_samples"));
+    assert!(visible > 0 && visible <= w * h * spp, "{visible} visible samples");
+    assert!(tests >= visible, "{tests} sample tests < {visible} visible samples");
+    assert!(shaded > 0, "no shading");
+    assert!(uint(&s, "cache_peak_bytes") > 0, "undersampled shading uses the cache");
+
+    let seconds = &s["seconds"];
+    let second = |key: &str| {
+        let v = seconds[key].as_f64().unwrap_or_else(|| panic!("seconds.{key} is not a number: {}", seconds[key]));
+        assert!(v.is_finite() && v >= 0.0, "seconds.{key} = {v}");
+        v
+    };
+    let (load, prepare, render_s, total) = (second("load"), second("prepare"), second("render"), second("total"));
+    assert!(total >= render_s && total >= load && total >= prepare, "{seconds}");
+    assert!(total < 60.0, "{seconds}");
+
+    // Regular shading evaluates the shader once per visible sample, and --time-slices
+    // is reported as given.
+    let out = render(
+        &dir,
+        Some(&fixture("fur.usdc")),
+        "regular.exr",
+        &["--res", "80x60", "--spp", "4", "--time-slices", "2", "--shading", "regular", "--stats", "r.json"],
+    );
+    assert_success(&out);
+    let r = stats(&dir.join("r.json"));
+    assert_eq!(uint(&r, "time_slices"), 2);
+    assert_eq!(uint(&r, "shading_samples"), uint(&r, "visible_samples"));
+}
+
+#[test]
+fn thread_count_does_not_change_the_image() {
+    let dir = TempDir::new("threads");
+    let args = ["--res", "96x64", "--spp", "4", "--bucket", "16"];
+    for threads in ["1", "2"] {
+        let mut a = args.to_vec();
+        a.extend(["--threads", threads]);
+        assert_success(&render(&dir, None, &format!("t{threads}.exr"), &a));
+    }
+    let (one, two) = (Exr::read(&dir.join("t1.exr")), Exr::read(&dir.join("t2.exr")));
+    assert!(one.lit_pixels() > 0);
+    let channels = ["R", "G", "B", "A"];
+    assert!(one.bits(&channels) == two.bits(&channels), "RGBA differs between 1 and 2 threads");
+    let all: Vec<&str> = one.channels.keys().map(String::as_str).collect();
+    assert!(one.bits(&all) == two.bits(&all), "some channel of {all:?} differs between 1 and 2 threads");
+}
+
+#[test]
+fn each_level_shades_its_node_count_once_per_triangle_and_bucket() {
+    let dir = TempDir::new("levels");
+    let scene = fixture("triangle.usda");
+    let base = ["--bucket", "64", "--res", "64x64", "--spp", "4"];
+
+    // The fixture is one triangle, visible, in one bucket.
+    let info = streak(&dir.0, [os(Path::new("info")), os(&scene)]);
+    assert_success(&info);
+    assert!(text(&info.stdout).contains("triangles   1 rendered"), "{}", describe(&info));
+
+    for (level, nodes) in [1u64, 3, 6, 15, 45, 153].into_iter().enumerate() {
+        let json = format!("l{level}.json");
+        let level = level.to_string();
+        let mut args = base.to_vec();
+        args.extend(["--level", &level, "--stats", &json]);
+        assert_success(&render(&dir, Some(&scene), "l.exr", &args));
+        let s = stats(&dir.join(&json));
+        assert_eq!((uint(&s, "triangles"), uint(&s, "buckets")), (1, 1));
+        assert!(uint(&s, "visible_samples") > 1000, "the triangle is in view");
+        assert_eq!(uint(&s, "shading_samples"), nodes, "level {level}");
+    }
+}
+
+#[test]
+fn shade_time_takes_open_center_close_or_a_fraction() {
+    let dir = TempDir::new("shade-time");
+    let scene = fixture("triangle.usda");
+    for value in ["open", "center", "centre", "close", "0.25", "0", "1"] {
+        let out = render(&dir, Some(&scene), "s.exr", &["--res", "16x16", "--spp", "1", "--shade-time", value]);
+        assert_success(&out);
+    }
+    for value in ["2", "-0.5", "1.5", "nan", "middle", ""] {
+        let arg = format!("--shade-time={value}");
+        let out = render(&dir, Some(&scene), "s.exr", &["--res", "16x16", "--spp", "1", &arg]);
+        assert_one_line_error(&out, "--shade-time");
+    }
+}
+
+#[test]
+fn info_describes_the_fixtures() {
+    let dir = TempDir::new("info");
+    for (name, camera, light) in
+        [("fur.usdc", "/Camera", "/Lights/Key"), ("triangle.usda", "/World/Camera", "/World/Sun")]
+    {
+        let out = streak(&dir.0, [os(Path::new("info")), os(&fixture(name))]);
+        assert_success(&out);
+        let stdout = text(&out.stdout);
+        for needle in ["triangles", "camera", "lights", camera, light, name] {
+            assert!(stdout.contains(needle), "info {name} does not mention {needle:?}:\n{stdout}");
+        }
+    }
+    // Mesh triangles and ribbon triangles are told apart: fur.usdc is a ball and hairs.
+    let out = streak(&dir.0, [os(Path::new("info")), os(&fixture("fur.usdc"))]);
+    let stdout = text(&out.stdout);
+    let count = |prefix: &str| -> u64 {
+        let line = stdout.lines().find(|l| l.starts_with(prefix)).unwrap_or_else(|| panic!("no {prefix} line"));
+        let open = line.find('(').expect("a count in parentheses") + 1;
+        line[open..].split_whitespace().next().and_then(|n| n.parse().ok()).expect("a number")
+    };
+    let total: u64 = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("triangles"))
+        .and_then(|l| l.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .expect("a triangle count");
+    assert_eq!(count("meshes") + 2 * count("curves"), total, "{stdout}");
+}
+
+/// The bad inputs of fixtures/bad and friends: `streak render` and `streak info`
+/// both fail with one line naming the file.
+#[test]
+fn bad_scenes_fail_with_one_line_naming_the_file() {
+    let dir = TempDir::new("bad");
+    let missing = dir.join("missing.usda");
+    let directory = dir.join("a_directory.usda");
+    std::fs::create_dir(&directory).expect("create a directory");
+    let mut inputs = vec![missing, directory];
+    for name in [
+        "empty.usda",
+        "garbage.usda",
+        "truncated.usdc",
+        "not_usd.usdc",
+        "nan_points.usda",
+        "bad_indices.usda",
+        "mismatched_counts.usda",
+        "bad_velocities.usda",
+    ] {
+        let path = fixture(&format!("bad/{name}"));
+        assert!(path.is_file(), "{} is missing", path.display());
+        inputs.push(path);
+    }
+    for input in &inputs {
+        let name = input.file_name().and_then(|n| n.to_str()).expect("a file name");
+        let out = streak(&dir.0, [os(Path::new("render")), os(input), os(Path::new("--quiet"))]);
+        assert_one_line_error(&out, name);
+        assert!(!dir.join("streak.exr").exists(), "render {name} wrote an image");
+        let out = streak(&dir.0, [os(Path::new("info")), os(input)]);
+        assert_one_line_error(&out, name);
+        assert!(out.stdout.is_empty(), "info {name} printed: {}", describe(&out));
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn an_unreadable_scene_fails_with_one_line_naming_the_file() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = TempDir::new("unreadable");
+    let path = dir.join("locked.usda");
+    std::fs::copy(fixture("triangle.usda"), &path).expect("copy the fixture");
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o000)).expect("chmod 000");
+    if std::fs::File::open(&path).is_ok() {
+        // Root (or a capability) reads regardless of permissions: nothing to test.
+        eprintln!("skipped: {} is readable despite mode 000 (running as root?)", path.display());
+    } else {
+        assert_one_line_error(&streak(&dir.0, ["render", "locked.usda", "--quiet"]), "locked.usda");
+        assert_one_line_error(&streak(&dir.0, ["info", "locked.usda"]), "locked.usda");
+    }
+    // Let the directory be removed whatever happened.
+    let _ = std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o644));
+}
+
+/// openusd 0.6 panics on some corrupt crate files; streak turns that into an error,
+/// and must not let the panic hook print "thread 'main' panicked at ..." on stderr.
+#[test]
+fn corrupt_crate_files_fail_with_one_line_and_no_panic_message() {
+    let dir = TempDir::new("corrupt");
+    let original = std::fs::read(fixture("fur.usdc")).expect("read fur.usdc");
+    let n = original.len();
+    let mut variants: Vec<(String, Vec<u8>)> = Vec::new();
+    // Flip bytes in the structural sections at the end of the file (tokens, fields,
+    // field sets, paths, specs, table of contents): every 8th of the last 1 KiB.
+    for back in (1..=1024).step_by(8) {
+        let mut bytes = original.clone();
+        bytes[n - back] ^= 0xff;
+        variants.push((format!("flip{back}.usdc"), bytes));
+    }
+    for k in 1..16 {
+        variants.push((format!("cut{k}.usdc"), original[..n * k / 16].to_vec()));
+    }
+
+    let mut reader_failures = 0;
+    for (name, bytes) in &variants {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).expect("write a corrupt copy");
+        let out = streak(&dir.0, [os(Path::new("info")), os(&path)]);
+        if !out.status.success() {
+            assert_one_line_error(&out, name);
+            reader_failures += usize::from(text(&out.stderr).contains("the USD reader failed"));
+        }
+        std::fs::remove_file(&path).expect("remove the corrupt copy");
+    }
+    // Some of these reach a panic inside openusd (index out of bounds, todo!()), so
+    // the silenced hook is exercised.
+    assert!(reader_failures > 0, "no variant made the USD reader panic; the test no longer covers the hook");
+}
+
+/// Once crashed the reader: a value rep with both the array and the inlined bit set
+/// was skipped by streak-usd's crate check, but openusd 0.6 reads it as an array,
+/// takes its element count from the bytes at the payload offset, and aborted the
+/// process on a multi-terabyte allocation. The byte is specific to the committed
+/// fur.usdc.
+#[test]
+fn a_corrupt_array_rep_is_an_error_not_an_abort() {
+    let dir = TempDir::new("abort");
+    let mut bytes = std::fs::read(fixture("fur.usdc")).expect("read fur.usdc");
+    let n = bytes.len();
+    bytes[n - 924] ^= 0xff;
+    let path = dir.join("abort.usdc");
+    std::fs::write(&path, bytes).expect("write a corrupt copy");
+    let out = streak(&dir.0, [os(Path::new("info")), os(&path)]);
+    assert_one_line_error(&out, "abort.usdc");
+}
+
+#[test]
+fn bad_option_values_fail_with_one_line() {
+    let dir = TempDir::new("options");
+    let scene = fixture("triangle.usda");
+    for (args, needle) in [
+        (&["--res", "0x10"][..], "--res"),
+        (&["--res", "10"], "--res"),
+        (&["--level", "9"], "--level"),
+        (&["--spp", "0"], "spp"),
+        (&["--shading", "fast"], "--shading"),
+        (&["--no-such-option"], "--no-such-option"),
+    ] {
+        for scene in [None, Some(scene.as_path())] {
+            let out = render(&dir, scene, "x.exr", args);
+            assert_one_line_error(&out, needle);
+            assert!(!dir.join("x.exr").exists());
+        }
+    }
+    // A bad value of an option still names the file when the scene is what is wrong.
+    let out = render(&dir, Some(&scene), "x.exr", &["--camera", "/World/Nope"]);
+    assert_one_line_error(&out, "triangle.usda");
+}
+
+#[test]
+fn compare_reports_sizes_and_identity() {
+    let dir = TempDir::new("compare");
+    let scene = fixture("triangle.usda");
+    assert_success(&render(&dir, Some(&scene), "a.exr", &["--res", "32x32", "--spp", "1"]));
+    assert_success(&render(&dir, Some(&scene), "b.exr", &["--res", "48x32", "--spp", "1"]));
+
+    let out = streak(&dir.0, ["compare", "a.exr", "b.exr"]);
+    assert_one_line_error(&out, "b.exr");
+    assert!(text(&out.stderr).contains("32x32") && text(&out.stderr).contains("48x32"), "{}", describe(&out));
+
+    let out = streak(&dir.0, ["compare", "a.exr", "a.exr"]);
+    assert_success(&out);
+    assert!(text(&out.stdout).contains("inf (identical)"), "{}", describe(&out));
+    let out = streak(&dir.0, ["compare", "a.exr", "a.exr", "--json"]);
+    assert_success(&out);
+    let diff: serde_json::Value = serde_json::from_slice(&out.stdout).expect("compare --json prints JSON");
+    assert!(diff["psnr_db"].is_null(), "{diff}");
+    assert_eq!(diff["max_abs_error"].as_f64(), Some(0.0));
+
+    // Not an EXR, and a missing one.
+    std::fs::write(dir.join("c.exr"), "not an image").expect("write");
+    assert_one_line_error(&streak(&dir.0, ["compare", "a.exr", "c.exr"]), "c.exr");
+    assert_one_line_error(&streak(&dir.0, ["compare", "missing.exr", "a.exr"]), "missing.exr");
+}
