@@ -7,22 +7,10 @@ use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::{Mat2, Vec2, Vec3};
+use streak_benches::unit;
 use streak_subdiv::Level;
 
 const LOOKUPS: usize = 4096;
-
-/// splitmix64 finaliser: a pure function of the index.
-fn hash(index: u64) -> u64 {
-    let mut x = index.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    x ^ (x >> 31)
-}
-
-/// A uniform float in [0, 1) from 24 hash bits.
-fn unit(index: u64) -> f32 {
-    (hash(index) >> 40) as f32 / (1u64 << 24) as f32
-}
 
 /// Uniformly distributed barycentrics inside the triangle.
 fn inputs() -> Vec<Vec3> {

@@ -10,6 +10,7 @@ use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::{Mat4, Quat, Vec3};
+use streak_benches::unit;
 use streak_trajectory::{AnimatedOp, AnimatedTransform, PointSamples, Polyline, RotationOrder, XformOp};
 
 const POINTS: usize = 10_000;
@@ -20,19 +21,6 @@ const TIMES: [f64; 5] = [0.0, 0.2, 0.5, 0.7, 1.0];
 const SLICES: [f64; 4] = [0.1, 0.37, 0.62, 0.9];
 const TOLERANCE: f32 = 1e-3;
 const MAX_SEGMENTS: usize = 8;
-
-/// splitmix64 finaliser: a pure function of the index.
-fn hash(index: u64) -> u64 {
-    let mut x = index.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    x ^ (x >> 31)
-}
-
-/// A uniform float in [0, 1) from 24 hash bits.
-fn unit(index: u64) -> f32 {
-    (hash(index) >> 40) as f32 / (1u64 << 24) as f32
-}
 
 /// Points on a unit ball swirling about z by up to a quarter turn over the shutter,
 /// with a little per-point jitter (fur-like curved motion).
