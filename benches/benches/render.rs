@@ -33,8 +33,21 @@ fn bench(c: &mut Criterion) {
     }
     group.finish();
 
-    // Geometry construction alone: no shading cost beyond the cheapest mode, 64
-    // slices so that building instances dominates.
+    // Geometry construction alone (prepare, then every triangle instance built and
+    // culled, nothing rasterized): what pre-linearized paths are for.
+    let mut group = c.benchmark_group("geometry_construction");
+    group.sample_size(10);
+    for (scene_name, scene) in &scenes {
+        for (name, tolerance) in [("exact", 0.0f32), ("linearized_0.1px", 0.1)] {
+            let options = RenderOptions { motion_tolerance: tolerance, spp: 64, time_slices: 64, ..base.clone() };
+            group.bench_with_input(BenchmarkId::new(format!("{scene_name}_64slices"), name), &options, |b, o| {
+                b.iter(|| streak_render::build_instances(scene, o).map(|c| c.instances))
+            });
+        }
+    }
+    group.finish();
+
+    // Whole frames with 64 slices and the cheapest shading, so that geometry dominates.
     let mut group = c.benchmark_group("render_geometry");
     group.sample_size(10);
     for (scene_name, scene) in &scenes {

@@ -82,32 +82,11 @@ fn render_bucket(prepared: &Prepared<'_>, options: &RenderOptions, index: usize,
     let mut stats = BucketStats { triangles: candidates.len() as u64, ..BucketStats::default() };
 
     // Geometry: every candidate at every slice, tested against that slice's samples.
-    let (rx0, ry0, rx1, ry1) = (region.x0 as f32, region.y0 as f32, region.x1 as f32, region.y1 as f32);
-    for (local, &t) in candidates.iter().enumerate() {
-        let tri = prepared.triangles[t as usize];
-        let mesh = tri.mesh as usize;
-        let [a, b, c] = tri.vertices;
-        for k in 0..slices {
-            let (Some(pa), Some(pb), Some(pc)) =
-                (prepared.position(mesh, a, k), prepared.position(mesh, b, k), prepared.position(mesh, c, k))
-            else {
-                stats.culled += 1;
-                continue;
-            };
-            let lo = pa.min(pb).min(pc);
-            let hi = pa.max(pb).max(pc);
-            if hi.x < rx0 || hi.y < ry0 || lo.x >= rx1 || lo.y >= ry1 {
-                stats.culled += 1;
-                continue;
-            }
-            let Some(setup) = TriangleSetup::new([pa, pb, pc]) else {
-                stats.culled += 1;
-                continue;
-            };
-            stats.instances += 1;
-            stats.sample_tests += s.samples.rasterize(&setup, k, local as u32, &mut s.visibility, &mut s.tests);
-        }
-    }
+    let (instances, culled) = for_each_instance(prepared, candidates, region, |local, k, setup| {
+        stats.sample_tests += s.samples.rasterize(setup, k, local, &mut s.visibility, &mut s.tests);
+    });
+    stats.instances = instances;
+    stats.culled = culled;
 
     // Shading: only visible samples (deferred).
     s.colors.clear();
@@ -181,6 +160,46 @@ fn render_bucket(prepared: &Prepared<'_>, options: &RenderOptions, index: usize,
     }
     debug_assert!(own_inside(own, region));
     stats
+}
+
+/// Builds every candidate triangle at every slice, culls the instances whose bounds
+/// miss `region` (or that leave the visible depth range, or are degenerate), and
+/// hands the rest to `raster(local index, slice, setup)`. Returns (instances,
+/// culled).
+pub(crate) fn for_each_instance(
+    prepared: &Prepared<'_>,
+    candidates: &[u32],
+    region: Rect,
+    mut raster: impl FnMut(u32, u32, &TriangleSetup),
+) -> (u64, u64) {
+    let (rx0, ry0, rx1, ry1) = (region.x0 as f32, region.y0 as f32, region.x1 as f32, region.y1 as f32);
+    let (mut instances, mut culled) = (0u64, 0u64);
+    for (local, &t) in candidates.iter().enumerate() {
+        let tri = prepared.triangles[t as usize];
+        let mesh = tri.mesh as usize;
+        let [a, b, c] = tri.vertices;
+        for k in 0..prepared.slices() {
+            let (Some(pa), Some(pb), Some(pc)) =
+                (prepared.position(mesh, a, k), prepared.position(mesh, b, k), prepared.position(mesh, c, k))
+            else {
+                culled += 1;
+                continue;
+            };
+            let lo = pa.min(pb).min(pc);
+            let hi = pa.max(pb).max(pc);
+            if hi.x < rx0 || hi.y < ry0 || lo.x >= rx1 || lo.y >= ry1 {
+                culled += 1;
+                continue;
+            }
+            let Some(setup) = TriangleSetup::new([pa, pb, pc]) else {
+                culled += 1;
+                continue;
+            };
+            instances += 1;
+            raster(local as u32, k, &setup);
+        }
+    }
+    (instances, culled)
 }
 
 fn own_inside(own: Rect, region: Rect) -> bool {

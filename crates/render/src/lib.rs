@@ -178,6 +178,36 @@ pub fn render(
     Ok(Output { film, stats })
 }
 
+/// Counts from [`build_instances`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct InstanceCounts {
+    pub instances: u64,
+    pub culled: u64,
+}
+
+/// Geometry construction alone, for benchmarks: prepares the frame (slices, paths,
+/// binning) and builds every binned triangle at every slice in every bucket, with
+/// the same code as [`render`], but rasterizes and shades nothing.
+///
+/// # Errors
+/// As [`render`].
+pub fn build_instances(scene: &Scene, options: &RenderOptions) -> Result<InstanceCounts, RenderError> {
+    check_options(options)?;
+    scene.validate()?;
+    let options = RenderOptions { shadows: false, ..options.clone() };
+    let prepared = prepare::Prepared::new(scene, &options);
+    let mut counts = InstanceCounts::default();
+    for index in 0..prepared.grid.len() {
+        let region = prepared.grid.bucket(index).rect.padded(options.filter.margin(), prepared.grid.image());
+        let (instances, culled) = bucket::for_each_instance(&prepared, &prepared.bins[index], region, |_, _, setup| {
+            std::hint::black_box(setup);
+        });
+        counts.instances += instances;
+        counts.culled += culled;
+    }
+    Ok(counts)
+}
+
 fn check_options(o: &RenderOptions) -> Result<(), RenderError> {
     let bad = |m: &str| Err(RenderError::InvalidOption(m.into()));
     if o.width == 0 || o.height == 0 || o.width > 32768 || o.height > 32768 {

@@ -53,6 +53,9 @@ pub(crate) struct Triangle {
 struct Knot {
     slice: u32,
     position: Vec3,
+    /// Change of position per slice until the next knot (zero at the last one), so
+    /// that a position between knots is one multiply-add.
+    step: Vec3,
 }
 
 /// Everything the buckets share.
@@ -162,15 +165,14 @@ impl<'s> Prepared<'s> {
         }
         let g = (self.vertex_offset[mesh] + v) as usize;
         let knots = &self.knots[self.knot_start[g] as usize..self.knot_start[g + 1] as usize];
-        let mut a = knots[0];
-        for &b in &knots[1..] {
-            if k <= b.slice {
-                let s = (k - a.slice) as f32 / (b.slice - a.slice) as f32;
-                return Some(a.position.lerp(b.position, s));
+        let mut a = &knots[0];
+        for b in &knots[1..] {
+            if b.slice > k {
+                break;
             }
             a = b;
         }
-        Some(a.position)
+        Some(a.position + a.step * (k - a.slice) as f32)
     }
 
     /// Evaluates every vertex at every slice; fits linear paths where the tolerance
@@ -280,7 +282,8 @@ impl<'s> Prepared<'s> {
 /// distance it would cover at that depth.
 fn fit_path(path: &[Vec3], tolerance: f32, projection: &Projection, out: &mut Vec<Knot>) {
     let n = path.len();
-    out.push(Knot { slice: 0, position: path[0] });
+    let first = out.len();
+    out.push(Knot { slice: 0, position: path[0], step: Vec3::ZERO });
     if n == 1 {
         return;
     }
@@ -321,8 +324,12 @@ fn fit_path(path: &[Vec3], tolerance: f32, projection: &Projection, out: &mut Ve
                 hi = mid;
             }
         }
-        out.push(Knot { slice: lo as u32, position: path[lo] });
+        out.push(Knot { slice: lo as u32, position: path[lo], step: Vec3::ZERO });
         a = lo;
+    }
+    for i in first..out.len() - 1 {
+        let (a, b) = (out[i], out[i + 1]);
+        out[i].step = (b.position - a.position) / (b.slice - a.slice) as f32;
     }
 }
 
@@ -341,8 +348,8 @@ mod tests {
         assert_eq!(knots.last().map(|k| k.slice as usize), Some(path.len() - 1));
         for w in knots.windows(2) {
             for k in w[0].slice..=w[1].slice {
-                let s = (k - w[0].slice) as f32 / (w[1].slice - w[0].slice) as f32;
-                let d = w[0].position.lerp(w[1].position, s) - path[k as usize];
+                let q = w[0].position + w[0].step * (k - w[0].slice) as f32;
+                let d = q - path[k as usize];
                 assert!(d.truncate().length() <= tolerance + 1e-4, "slice {k} off by {d}");
             }
         }
