@@ -141,7 +141,7 @@ impl<'s> Prepared<'s> {
             streak_shade::Light::Distant { shadows, .. } | streak_shade::Light::Sphere { shadows, .. } => *shadows,
         };
         if options.shadows && scene.lights.iter().any(casts) {
-            prepared.shadows = Some(crate::shadow::ShadowBvh::build(&prepared));
+            prepared.shadows = Some(crate::shadow::ShadowBvh::build(&prepared, options.shade_time.fraction()));
         }
         prepared
     }

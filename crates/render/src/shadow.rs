@@ -1,7 +1,11 @@
-//! Shadow rays: a bounding volume hierarchy over every triangle's world-space motion
+//! Shadow rays: bounding volume hierarchies over every triangle's world-space motion
 //! bounds. A ray cast at a moment tests the triangles as they are at that moment, so
 //! moving geometry casts moving shadows and regular shading (every sample at its own
 //! time) sees the shadow of that time.
+//!
+//! Bounds over the whole shutter are loose for fast motion, so the shutter is cut
+//! into a few intervals with one hierarchy each, bounding only the moments inside
+//! it: memory grows with the interval count, never with the slice count.
 
 use crate::prepare::{MeshFrame, Prepared};
 use glam::Vec3;
@@ -27,28 +31,88 @@ struct Node {
     count: u32,
 }
 
-/// The hierarchy. Triangles are global triangle ids of [`Prepared::triangles`].
+/// One hierarchy. Triangles are global triangle ids of [`Prepared::triangles`].
 #[derive(Debug, Default)]
-pub(crate) struct ShadowBvh {
+struct Tree {
     nodes: Vec<Node>,
     order: Vec<u32>,
+}
+
+/// The hierarchies of every shutter interval, and which serves which moment.
+#[derive(Debug, Default)]
+pub(crate) struct ShadowBvh {
+    trees: Vec<Tree>,
+    /// Tree of each slice.
+    slice_tree: Vec<u8>,
+    /// Tree of the undersampled shading moment.
+    shade_tree: u8,
     /// Rays start this far along their direction, against self-intersection.
     epsilon: f32,
 }
 
 const LEAF_SIZE: usize = 4;
+/// Shutter intervals with a hierarchy of their own.
+const INTERVALS: u32 = 4;
 
 impl ShadowBvh {
-    /// Builds over the world-space bounds of every triangle across all shading
-    /// moments (every slice and the undersampled shading moment).
-    pub fn build(prepared: &Prepared<'_>) -> Self {
+    /// Builds one hierarchy per shutter interval that holds a shading moment (a slice
+    /// at shutter fraction `slice_time(k)`, or the undersampled moment at
+    /// `shade_fraction`).
+    pub fn build(prepared: &Prepared<'_>, shade_fraction: f32) -> Self {
+        let slices = prepared.slices();
+        let interval = |u: f32| ((u * INTERVALS as f32) as u32).min(INTERVALS - 1) as u8;
+        let slice_tree: Vec<u8> =
+            (0..slices).map(|k| interval(streak_raster::sampling::slice_time(k, slices))).collect();
+        let shade_tree = interval(shade_fraction);
+        let mut trees = Vec::with_capacity(INTERVALS as usize);
+        let mut extent = 0.0f32;
+        for i in 0..INTERVALS as u8 {
+            let frames = |m: usize| {
+                let slices = prepared.frames[m].iter().zip(&slice_tree).filter(|(_, t)| **t == i).map(|(f, _)| f);
+                slices.chain((shade_tree == i).then_some(&prepared.shade_frames[m]))
+            };
+            let (tree, e) = Tree::build(prepared, frames);
+            extent = extent.max(e);
+            trees.push(tree);
+        }
+        Self { trees, slice_tree, shade_tree, epsilon: 1e-5 * extent }
+    }
+
+    /// True when a triangle other than `ignore`, as it is at `moment`, crosses the ray
+    /// from `origin` along unit `direction` before `distance`.
+    pub fn occluded(
+        &self,
+        prepared: &Prepared<'_>,
+        moment: Moment,
+        ignore: u32,
+        origin: Vec3,
+        direction: Vec3,
+        distance: f32,
+    ) -> bool {
+        let tree = match moment {
+            Moment::Slice(k) => self.slice_tree.get(k as usize).copied().unwrap_or(0),
+            Moment::Shade => self.shade_tree,
+        };
+        match self.trees.get(tree as usize) {
+            Some(t) => t.occluded(prepared, moment, ignore, origin + direction * self.epsilon, direction, distance),
+            None => false,
+        }
+    }
+}
+
+impl Tree {
+    /// Builds over the world-space bounds of every triangle at the moments
+    /// `frames(mesh)`; returns the tree and the largest extent of the scene.
+    fn build<'p, 's: 'p, I>(prepared: &'p Prepared<'s>, frames: impl Fn(usize) -> I) -> (Self, f32)
+    where
+        I: Iterator<Item = &'p MeshFrame<'s>>,
+    {
         let scene = prepared.scene;
         // Per-vertex bounds over the moments, mesh by mesh.
         let mut vertex_bounds: Vec<Vec<(Vec3, Vec3)>> = Vec::with_capacity(scene.meshes.len());
         for (m, mesh) in scene.meshes.iter().enumerate() {
             let mut b = vec![(Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)); mesh.points.len()];
-            let frames = prepared.frames[m].iter().chain(std::iter::once(&prepared.shade_frames[m]));
-            for f in frames {
+            for f in frames(m) {
                 for (v, bv) in b.iter_mut().enumerate() {
                     let p = world_vertex(f, v as u32);
                     *bv = (bv.0.min(p), bv.1.max(p));
@@ -71,18 +135,14 @@ impl ShadowBvh {
                 hi = hi.max(b);
             }
         }
-        let extent = if lo.x <= hi.x { (hi - lo).max_element() } else { 1.0 };
-        let mut bvh = Self {
-            nodes: Vec::with_capacity(2 * items.len() / LEAF_SIZE + 1),
-            order: Vec::new(),
-            epsilon: 1e-5 * extent,
-        };
+        let extent = if lo.x <= hi.x { (hi - lo).max_element() } else { 0.0 };
+        let mut tree = Self { nodes: Vec::with_capacity(2 * items.len() / LEAF_SIZE + 1), order: Vec::new() };
         if !items.is_empty() {
-            bvh.nodes.push(Node { min: lo, max: hi, start: 0, count: 0 });
-            bvh.split(0, &mut items);
+            tree.nodes.push(Node { min: lo, max: hi, start: 0, count: 0 });
+            tree.split(0, &mut items);
         }
-        bvh.order = items.iter().map(|i| i.0).collect();
-        bvh
+        tree.order = items.iter().map(|i| i.0).collect();
+        (tree, extent)
     }
 
     /// Splits node `index` holding `items` (which start at `offset` in the final
@@ -120,9 +180,7 @@ impl ShadowBvh {
         }
     }
 
-    /// True when a triangle other than `ignore`, as it is at `moment`, crosses the ray
-    /// from `origin` along unit `direction` before `distance`.
-    pub fn occluded(
+    fn occluded(
         &self,
         prepared: &Prepared<'_>,
         moment: Moment,
@@ -134,7 +192,6 @@ impl ShadowBvh {
         if self.nodes.is_empty() {
             return false;
         }
-        let origin = origin + direction * self.epsilon;
         let inv = direction.recip();
         let mut stack = [0u32; 64];
         let mut top = 1;
