@@ -164,8 +164,11 @@ impl Tree {
                 chi = chi.max(c);
             }
             let axis = (chi - clo).max_position();
-            let mid = len / 2;
-            slice.select_nth_unstable_by(mid, |a, b| (a.1[axis] + a.2[axis]).total_cmp(&(b.1[axis] + b.2[axis])));
+            let mid = sah_partition(slice, axis, clo[axis], chi[axis]).unwrap_or_else(|| {
+                let mid = len / 2;
+                slice.select_nth_unstable_by(mid, |a, b| (a.1[axis] + a.2[axis]).total_cmp(&(b.1[axis] + b.2[axis])));
+                mid
+            });
             let left = self.nodes.len();
             for (part, range) in [(0, 0..mid), (1, mid..len)] {
                 let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
@@ -228,6 +231,58 @@ impl Tree {
         }
         false
     }
+}
+
+/// Binned surface-area heuristic: partitions `items` at the cheapest of the planes
+/// between [`BINS`] bins of the centres (doubled, as `min + max`) along `axis`, and
+/// returns the first index of the right part; `None` when every centre falls in one
+/// bin (the caller splits at the median instead).
+fn sah_partition(items: &mut [(u32, Vec3, Vec3)], axis: usize, lo: f32, hi: f32) -> Option<usize> {
+    const BINS: usize = 16;
+    // Also rejects NaN extents.
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
+        return None;
+    }
+    let scale = BINS as f32 / (hi - lo);
+    let bin = |it: &(u32, Vec3, Vec3)| (((it.1[axis] + it.2[axis] - lo) * scale) as usize).min(BINS - 1);
+    let empty = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY), 0usize);
+    let mut bins = [empty; BINS];
+    for it in items.iter() {
+        let b = &mut bins[bin(it)];
+        *b = (b.0.min(it.1), b.1.max(it.2), b.2 + 1);
+    }
+    let area = |lo: Vec3, hi: Vec3| {
+        let d = (hi - lo).max(Vec3::ZERO);
+        d.x * d.y + d.y * d.z + d.z * d.x
+    };
+    // Sweep from the right: cost of the right side of each plane.
+    let mut right_cost = [0.0f32; BINS];
+    let mut acc = empty;
+    for i in (1..BINS).rev() {
+        acc = (acc.0.min(bins[i].0), acc.1.max(bins[i].1), acc.2 + bins[i].2);
+        right_cost[i] = if acc.2 == 0 { 0.0 } else { area(acc.0, acc.1) * acc.2 as f32 };
+    }
+    let (mut best, mut best_cost) = (0, f32::INFINITY);
+    let mut acc = empty;
+    for i in 0..BINS - 1 {
+        acc = (acc.0.min(bins[i].0), acc.1.max(bins[i].1), acc.2 + bins[i].2);
+        let cost = if acc.2 == 0 { 0.0 } else { area(acc.0, acc.1) * acc.2 as f32 } + right_cost[i + 1];
+        if acc.2 > 0 && acc.2 < items.len() && cost < best_cost {
+            (best, best_cost) = (i, cost);
+        }
+    }
+    if !best_cost.is_finite() {
+        return None;
+    }
+    // Partition in place: left = bins 0..=best.
+    let mut mid = 0;
+    for j in 0..items.len() {
+        if bin(&items[j]) <= best {
+            items.swap(mid, j);
+            mid += 1;
+        }
+    }
+    Some(mid)
 }
 
 #[inline]
