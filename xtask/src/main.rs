@@ -16,6 +16,12 @@
 //! compares bytes. Should a `.usdc` ever differ in bytes only (another usd-core
 //! build), it is compared again as exported `.usda` text, and only a difference
 //! there fails the check.
+//!
+//! `cargo xtask report` is the project's performance report (see [`report`]): it runs
+//! the release `streak` binary over a fixed set of configurations and writes
+//! `target/report/report.md` and `report.json`.
+
+mod report;
 
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -42,12 +48,15 @@ enum Task {
         #[arg(long)]
         check: bool,
     },
+    /// Performance report: runs the release `streak` binary, writes target/report/report.{md,json}.
+    Report(report::ReportArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Task::Fixtures { large, check } => fixtures(large, check),
+        Task::Report(args) => report::report(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -97,6 +106,21 @@ fn fixtures(large: bool, check: bool) -> Result<(), String> {
     } else {
         Err(format!("fixtures are stale (run `cargo xtask fixtures` and commit the result):\n  {}", stale.join("\n  ")))
     }
+}
+
+/// Writes only `target/fixtures/fur_large.usdc` (what `cargo xtask fixtures --large` adds):
+/// the generator's other output goes to a temporary folder that is removed, so the
+/// committed fixtures are not touched.
+fn large_fixture(root: &Path) -> Result<PathBuf, String> {
+    let python = ensure_venv(root)?;
+    let tmp = root.join("target").join(format!("xtask-large-{}", std::process::id()));
+    let large_dir = root.join("target").join("fixtures");
+    let mut cmd = Command::new(&python);
+    cmd.arg(root.join("fixtures").join("generate.py")).arg("--out").arg(&tmp).arg("--large").arg(&large_dir);
+    let result = run(&mut cmd);
+    remove_dir(&tmp)?;
+    result?;
+    Ok(large_dir.join("fur_large.usdc"))
 }
 
 /// The venv's python, with usd-core installed.
