@@ -166,10 +166,14 @@ impl SampleSet {
         for py in py0..=py1 {
             // Only the pixels the triangle can reach in this row, not its whole box:
             // for long thin triangles (hair) that halves the tests.
-            let row = i64::from(py) << shift;
-            let Some((x0, x1)) = setup.row_span(row, row + (1 << shift) - 1) else { continue };
-            let sx0 = ((x0 >> shift) as i32).max(px0);
-            let sx1 = ((x1 >> shift) as i32).min(px1);
+            // Boxes up to 3 pixels wide are tested whole: the span costs more than it saves.
+            let (sx0, sx1) = if px1 - px0 >= 3 {
+                let row = i64::from(py) << shift;
+                let Some((x0, x1)) = setup.row_span(row, row + (1 << shift) - 1) else { continue };
+                (((x0 >> shift) as i32).max(px0), ((x1 >> shift) as i32).min(px1))
+            } else {
+                (px0, px1)
+            };
             for px in sx0..=sx1 {
                 let p = self.pixel_index(px, py);
                 let range = self.slice_samples(p, slice);
