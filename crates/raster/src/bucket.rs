@@ -123,8 +123,8 @@ impl BucketGrid {
         let s = self.size as f32;
         let c0 = (min.x.max(0.0) / s) as u32;
         let r0 = (min.y.max(0.0) / s) as u32;
-        let c1 = ((max.x / s) as u32 + 1).min(self.columns());
-        let r1 = ((max.y / s) as u32 + 1).min(self.rows());
+        let c1 = ((max.x / s) as u32).saturating_add(1).min(self.columns());
+        let r1 = ((max.y / s) as u32).saturating_add(1).min(self.rows());
         Some((c0..c1, r0..r1))
     }
 }
@@ -155,5 +155,7 @@ mod tests {
         let (c, r) = g.overlapping(glam::Vec2::new(-5.0, 15.5), glam::Vec2::new(16.0, 100.0)).expect("overlaps");
         assert_eq!((c, r), (0..2, 0..4));
         assert!(g.overlapping(glam::Vec2::new(64.0, 0.0), glam::Vec2::new(70.0, 1.0)).is_none());
+        let huge = g.overlapping(glam::Vec2::new(10.0, 10.0), glam::Vec2::splat(1e30)).expect("overlaps");
+        assert_eq!(huge, (0..4, 0..4));
     }
 }

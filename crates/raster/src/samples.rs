@@ -1,6 +1,9 @@
 //! The samples of one bucket and their visibility.
 
 use crate::setup::{SUBPIXEL_SCALE, TriangleSetup};
+
+/// The largest sub-pixel offset of a sample inside its pixel.
+const SUBPIXEL_MAX: i32 = (1 << crate::SUBPIXEL_BITS) - 1;
 use crate::{Filter, Rect, Tile, sampling};
 use glam::{Vec3, Vec4};
 
@@ -73,8 +76,11 @@ impl SampleSet {
                     self.in_order.push(counts[k]);
                     let i = first + counts[k] as usize;
                     counts[k] += 1;
-                    self.x[i] = ((px as f32 + fx) * SUBPIXEL_SCALE) as i32;
-                    self.y[i] = ((py as f32 + fy) * SUBPIXEL_SCALE) as i32;
+                    // Pixel and sub-pixel offset combined in integers: `px as f32 + fx`
+                    // can round up to the next pixel's edge for large `px`.
+                    let sub = |f: f32| ((f * SUBPIXEL_SCALE) as i32).min(SUBPIXEL_MAX);
+                    self.x[i] = (px << crate::SUBPIXEL_BITS) + sub(fx);
+                    self.y[i] = (py << crate::SUBPIXEL_BITS) + sub(fy);
                     self.slice[i] = k as u16;
                 }
             }
@@ -177,7 +183,7 @@ impl SampleSet {
             for px in sx0..=sx1 {
                 let p = self.pixel_index(px, py);
                 let range = self.slice_samples(p, slice);
-                tests_per_pixel[p] += range.len() as u32;
+                tests_per_pixel[p] = tests_per_pixel[p].saturating_add(range.len() as u32);
                 tests += range.len() as u64;
                 let xs = &self.x[range.clone()];
                 let ys = &self.y[range.clone()];
@@ -281,6 +287,21 @@ mod tests {
                     }
                 }
                 assert_eq!(count, spp as usize);
+            }
+        }
+    }
+
+    #[test]
+    fn samples_stay_inside_their_pixel_far_from_the_origin() {
+        let mut s = SampleSet::default();
+        let region = Rect { x0: 16380, y0: 9000, x1: 16384, y1: 9004 };
+        s.generate(region, 64, 8, 5);
+        for py in region.y0..region.y1 {
+            for px in region.x0..region.x1 {
+                for i in s.pixel_samples(s.pixel_index(px, py)) {
+                    let [x, y] = s.position(i);
+                    assert!(x >= px as f32 && x < (px + 1) as f32 && y >= py as f32 && y < (py + 1) as f32);
+                }
             }
         }
     }

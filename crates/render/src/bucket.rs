@@ -110,7 +110,7 @@ fn render_bucket(prepared: &Prepared<'_>, options: &RenderOptions, index: usize,
                 ShadingMode::Regular => {
                     let k = s.samples.slice_of(i);
                     let frame = &prepared.frames[tri.mesh as usize][k as usize];
-                    s.shading_per_pixel[p] += 1;
+                    s.shading_per_pixel[p] = s.shading_per_pixel[p].saturating_add(1);
                     stats.shading_samples += 1;
                     let nodes = [bary];
                     let mut out = [Vec3::ZERO];
@@ -125,7 +125,7 @@ fn render_bucket(prepared: &Prepared<'_>, options: &RenderOptions, index: usize,
                         shade_points(prepared, frame, Moment::Shade, global, tri, nodes, out, &rays);
                     });
                     if shaded {
-                        s.shading_per_pixel[p] += node_count;
+                        s.shading_per_pixel[p] = s.shading_per_pixel[p].saturating_add(node_count);
                     }
                     color
                 }

@@ -230,6 +230,9 @@ fn check_options(o: &RenderOptions) -> Result<(), RenderError> {
     {
         return bad("shade time fraction must be in [0, 1]");
     }
+    if Filter::new(o.filter.kind, o.filter.radius).is_none() {
+        return bad("filter radius must be finite and in (0, 8]");
+    }
     if o.threads == Some(0) {
         return bad("threads must be at least 1");
     }

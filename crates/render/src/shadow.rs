@@ -51,6 +51,8 @@ pub(crate) struct ShadowBvh {
 }
 
 const LEAF_SIZE: usize = 4;
+/// Depth below which the build stops using the surface-area heuristic.
+const SAH_DEPTH: u32 = 24;
 /// Shutter intervals with a hierarchy of their own.
 const INTERVALS: u32 = 4;
 
@@ -148,9 +150,9 @@ impl Tree {
     /// Splits node `index` holding `items` (which start at `offset` in the final
     /// order) by the median of the longest axis of their centres.
     fn split(&mut self, root: usize, items: &mut [(u32, Vec3, Vec3)]) {
-        // (node, first item, item count), depth-first.
-        let mut stack = vec![(root, 0usize, items.len())];
-        while let Some((node, first, len)) = stack.pop() {
+        // (node, first item, item count, depth), depth-first.
+        let mut stack = vec![(root, 0usize, items.len(), 0u32)];
+        while let Some((node, first, len, depth)) = stack.pop() {
             let slice = &mut items[first..first + len];
             if len <= LEAF_SIZE {
                 self.nodes[node].start = first as u32;
@@ -164,7 +166,10 @@ impl Tree {
                 chi = chi.max(c);
             }
             let axis = (chi - clo).max_position();
-            let mid = sah_partition(slice, axis, clo[axis], chi[axis]).unwrap_or_else(|| {
+            // SAH splits may be lopsided; below SAH_DEPTH only median splits, so the
+            // tree stays shallower than the traversal stack (24 + 32 < 64 levels).
+            let sah = if depth < SAH_DEPTH { sah_partition(slice, axis, clo[axis], chi[axis]) } else { None };
+            let mid = sah.unwrap_or_else(|| {
                 let mid = len / 2;
                 slice.select_nth_unstable_by(mid, |a, b| (a.1[axis] + a.2[axis]).total_cmp(&(b.1[axis] + b.2[axis])));
                 mid
@@ -177,7 +182,7 @@ impl Tree {
                     hi = hi.max(it.2);
                 }
                 self.nodes.push(Node { min: lo, max: hi, start: 0, count: 0 });
-                stack.push((left + part, first + range.start, range.len()));
+                stack.push((left + part, first + range.start, range.len(), depth + 1));
             }
             self.nodes[node].start = left as u32;
         }
@@ -206,7 +211,7 @@ impl Tree {
             }
             if node.count == 0 {
                 if top + 2 > stack.len() {
-                    // Deeper than any balanced tree of u32 triangles: cannot happen.
+                    // Cannot happen: the build keeps every tree under 64 levels.
                     return false;
                 }
                 stack[top] = node.start;

@@ -19,6 +19,8 @@ pub struct Seconds {
 pub struct Stats {
     pub resolution: [u32; 2],
     pub spp: u32,
+    /// Time slices used: as requested, or 1 when motion is off (every slice would be
+    /// the same moment).
     pub time_slices: u32,
     pub buckets: usize,
     pub triangles: usize,

@@ -109,3 +109,26 @@ fn regular_shading_sees_a_highlight_move_undersampled_does_not() {
     assert!(left(&regular) > 2.0 * right(&regular), "{} vs {}", left(&regular), right(&regular));
     assert!((left(&under) - right(&under)).abs() < 0.25 * left(&under).max(right(&under)));
 }
+
+#[test]
+fn invalid_options_are_errors_not_panics() {
+    let s = lit_triangle();
+    let bad = [
+        streak_render::RenderOptions { width: 0, ..options(8, 8) },
+        streak_render::RenderOptions { spp: 0, ..options(8, 8) },
+        streak_render::RenderOptions { time_slices: 0, ..options(8, 8) },
+        streak_render::RenderOptions { motion_tolerance: f32::NAN, ..options(8, 8) },
+        streak_render::RenderOptions { threads: Some(0), ..options(8, 8) },
+        streak_render::RenderOptions {
+            filter: streak_render::Filter { kind: streak_render::FilterKind::Gaussian, radius: 1e9 },
+            ..options(8, 8)
+        },
+        streak_render::RenderOptions {
+            filter: streak_render::Filter { kind: streak_render::FilterKind::Box, radius: f32::NAN },
+            ..options(8, 8)
+        },
+    ];
+    for o in bad {
+        assert!(streak_render::render(&s, &o, &|_, _| {}).is_err(), "{o:?}");
+    }
+}
