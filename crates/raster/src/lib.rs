@@ -75,6 +75,22 @@ impl Projection {
         Some(glam::Vec3::new(0.5 * self.width + p_camera.x * k, 0.5 * self.height - p_camera.y * k, depth))
     }
 
+    /// Raster position and depth of a camera-space point known to lie in the depth
+    /// range (e.g. on a clipping plane), without the range test.
+    #[inline]
+    #[must_use]
+    pub fn project_unchecked(&self, p_camera: glam::Vec3) -> glam::Vec3 {
+        let depth = -p_camera.z;
+        let k = self.scale / depth;
+        glam::Vec3::new(0.5 * self.width + p_camera.x * k, 0.5 * self.height - p_camera.y * k, depth)
+    }
+
+    /// The near and far clipping distances.
+    #[must_use]
+    pub fn depth_range(&self) -> [f32; 2] {
+        [self.near, self.far]
+    }
+
     /// The largest raster distance a camera-space displacement of `length` at `depth`
     /// can cover: for converting pixel tolerances to camera units.
     #[must_use]

@@ -161,6 +161,21 @@ impl SampleSet {
         visibility: &mut Visibility,
         tests_per_pixel: &mut [u32],
     ) -> u64 {
+        self.rasterize_mapped(setup, slice, triangle, None, visibility, tests_per_pixel)
+    }
+
+    /// [`Self::rasterize`] for a piece of a triangle (after clipping): `to_triangle`
+    /// maps the piece's barycentrics to the whole triangle's, which is what the
+    /// visibility records.
+    pub fn rasterize_mapped(
+        &self,
+        setup: &TriangleSetup,
+        slice: u32,
+        triangle: u32,
+        to_triangle: Option<glam::Mat3>,
+        visibility: &mut Visibility,
+        tests_per_pixel: &mut [u32],
+    ) -> u64 {
         let r = self.region;
         let shift = crate::SUBPIXEL_BITS;
         // Pixels whose samples may lie in the fixed-point bounding box.
@@ -194,7 +209,10 @@ impl SampleSet {
                     {
                         depth[j] = hit.depth;
                         visibility.triangle[range.start + j] = triangle;
-                        visibility.barycentrics[range.start + j] = hit.barycentrics;
+                        visibility.barycentrics[range.start + j] = match &to_triangle {
+                            Some(m) => *m * hit.barycentrics,
+                            None => hit.barycentrics,
+                        };
                     }
                 }
             }

@@ -3,7 +3,7 @@
 use crate::prepare::{MeshFrame, Prepared, Triangle};
 use crate::shadow::{Moment, ShadowQuery};
 use crate::{RenderOptions, ShadingMode};
-use glam::{Vec3, Vec4};
+use glam::{Mat3, Vec3, Vec4};
 use rayon::prelude::*;
 use std::cell::Cell;
 use std::sync::Mutex;
@@ -82,8 +82,8 @@ fn render_bucket(prepared: &Prepared<'_>, options: &RenderOptions, index: usize,
     let mut stats = BucketStats { triangles: candidates.len() as u64, ..BucketStats::default() };
 
     // Geometry: every candidate at every slice, tested against that slice's samples.
-    let (instances, culled) = for_each_instance(prepared, candidates, region, |local, k, setup| {
-        stats.sample_tests += s.samples.rasterize(setup, k, local, &mut s.visibility, &mut s.tests);
+    let (instances, culled) = for_each_instance(prepared, candidates, region, |local, k, setup, to_triangle| {
+        stats.sample_tests += s.samples.rasterize_mapped(setup, k, local, to_triangle, &mut s.visibility, &mut s.tests);
     });
     stats.instances = instances;
     stats.culled = culled;
@@ -162,15 +162,15 @@ fn render_bucket(prepared: &Prepared<'_>, options: &RenderOptions, index: usize,
     stats
 }
 
-/// Builds every candidate triangle at every slice, culls the instances whose bounds
-/// miss `region` (or that leave the visible depth range, or are degenerate), and
-/// hands the rest to `raster(local index, slice, setup)`. Returns (instances,
-/// culled).
+/// Builds every candidate triangle at every slice (clipped to the camera's depth
+/// range where it leaves it), culls the instances whose bounds miss `region` or that
+/// are degenerate, and hands the rest to `raster(local index, slice, setup,
+/// barycentric map of a clipped piece)`. Returns (instances, culled).
 pub(crate) fn for_each_instance(
     prepared: &Prepared<'_>,
     candidates: &[u32],
     region: Rect,
-    mut raster: impl FnMut(u32, u32, &TriangleSetup),
+    mut raster: impl FnMut(u32, u32, &TriangleSetup, Option<Mat3>),
 ) -> (u64, u64) {
     let (rx0, ry0, rx1, ry1) = (region.x0 as f32, region.y0 as f32, region.x1 as f32, region.y1 as f32);
     let (mut instances, mut culled) = (0u64, 0u64);
@@ -179,24 +179,25 @@ pub(crate) fn for_each_instance(
         let mesh = tri.mesh as usize;
         let [a, b, c] = tri.vertices;
         for k in 0..prepared.slices() {
-            let (Some(pa), Some(pb), Some(pc)) =
-                (prepared.position(mesh, a, k), prepared.position(mesh, b, k), prepared.position(mesh, c, k))
-            else {
-                culled += 1;
-                continue;
+            let mut build = |corners: [Vec3; 3], to_triangle: Option<Mat3>| {
+                let lo = corners[0].min(corners[1]).min(corners[2]);
+                let hi = corners[0].max(corners[1]).max(corners[2]);
+                if hi.x < rx0 || hi.y < ry0 || lo.x >= rx1 || lo.y >= ry1 {
+                    culled += 1;
+                    return;
+                }
+                let Some(setup) = TriangleSetup::new(corners) else {
+                    culled += 1;
+                    return;
+                };
+                instances += 1;
+                raster(local as u32, k, &setup, to_triangle);
             };
-            let lo = pa.min(pb).min(pc);
-            let hi = pa.max(pb).max(pc);
-            if hi.x < rx0 || hi.y < ry0 || lo.x >= rx1 || lo.y >= ry1 {
-                culled += 1;
-                continue;
+            match (prepared.position(mesh, a, k), prepared.position(mesh, b, k), prepared.position(mesh, c, k)) {
+                (Some(pa), Some(pb), Some(pc)) => build([pa, pb, pc], None),
+                // Partly outside the depth range: rasterize the pieces inside it.
+                _ => prepared.clipped_pieces(mesh, tri.vertices, k, |corners, m| build(corners, Some(m))),
             }
-            let Some(setup) = TriangleSetup::new([pa, pb, pc]) else {
-                culled += 1;
-                continue;
-            };
-            instances += 1;
-            raster(local as u32, k, &setup);
         }
     }
     (instances, culled)

@@ -199,9 +199,10 @@ pub fn build_instances(scene: &Scene, options: &RenderOptions) -> Result<Instanc
     let mut counts = InstanceCounts::default();
     for index in 0..prepared.grid.len() {
         let region = prepared.grid.bucket(index).rect.padded(options.filter.margin(), prepared.grid.image());
-        let (instances, culled) = bucket::for_each_instance(&prepared, &prepared.bins[index], region, |_, _, setup| {
-            std::hint::black_box(setup);
-        });
+        let (instances, culled) =
+            bucket::for_each_instance(&prepared, &prepared.bins[index], region, |_, _, setup, _| {
+                std::hint::black_box(setup);
+            });
         counts.instances += instances;
         counts.culled += culled;
     }

@@ -157,6 +157,50 @@ impl<'s> Prepared<'s> {
         self.projection.project(f.camera_from_object.transform_point3(f.points.eval(v as usize)))
     }
 
+    /// The pieces of triangle `vertices` of `mesh` at slice `k` that lie in the
+    /// camera's depth range (clipped against the near and far planes in camera
+    /// space): each piece's raster corners and the matrix taking its barycentrics to
+    /// the whole triangle's. Only meshes evaluated exactly can leave the depth range
+    /// (linearization is skipped for those).
+    pub fn clipped_pieces(&self, mesh: usize, vertices: [u32; 3], k: u32, mut piece: impl FnMut([Vec3; 3], Mat3)) {
+        let f = &self.frames[mesh][k as usize];
+        let [near, far] = self.projection.depth_range();
+        // (camera-space position, barycentrics in the whole triangle)
+        let mut poly: Vec<(Vec3, Vec3)> = vertices
+            .iter()
+            .zip([Vec3::X, Vec3::Y, Vec3::Z])
+            .map(|(&v, b)| (f.camera_from_object.transform_point3(f.points.eval(v as usize)), b))
+            .collect();
+        if poly.iter().any(|(p, _)| !p.is_finite()) {
+            return;
+        }
+        let mut next = Vec::with_capacity(5);
+        // Signed distances inside the near and far planes (depth = -z).
+        for inside in [|p: Vec3, near: f32, _: f32| -p.z - near, |p: Vec3, _: f32, far: f32| far + p.z] {
+            next.clear();
+            for i in 0..poly.len() {
+                let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+                let (da, db) = (inside(a.0, near, far), inside(b.0, near, far));
+                if da >= 0.0 {
+                    next.push(a);
+                }
+                if (da >= 0.0) != (db >= 0.0) {
+                    let t = da / (da - db);
+                    next.push((a.0.lerp(b.0, t), a.1.lerp(b.1, t)));
+                }
+            }
+            std::mem::swap(&mut poly, &mut next);
+            if poly.len() < 3 {
+                return;
+            }
+        }
+        let raster: Vec<Vec3> = poly.iter().map(|(p, _)| self.projection.project_unchecked(*p)).collect();
+        for i in 1..poly.len() - 1 {
+            let corners = [raster[0], raster[i], raster[i + 1]];
+            piece(corners, Mat3::from_cols(poly[0].1, poly[i].1, poly[i + 1].1));
+        }
+    }
+
     /// Raster position and depth of vertex `v` of `mesh` at slice `k`, as rendered.
     #[inline]
     pub fn position(&self, mesh: usize, v: u32, k: u32) -> Option<Vec3> {
@@ -201,7 +245,9 @@ impl<'s> Prepared<'s> {
                         None => valid = false,
                     }
                 }
-                bounds.push(b);
+                // A vertex outside the depth range at some slice: its triangles are
+                // clipped there, and bound by their pieces when binned.
+                bounds.push(if valid { b } else { (Vec2::splat(f32::NAN), Vec2::splat(f32::NAN)) });
                 if linear && valid {
                     knot_start.push(knots.len() as u32);
                     fit_path(&path, tolerance, &self.projection, &mut knots);
@@ -242,10 +288,15 @@ impl<'s> Prepared<'s> {
             let base = self.vertex_offset[tri.mesh as usize] as usize;
             let mut lo = Vec2::splat(f32::INFINITY);
             let mut hi = Vec2::splat(f32::NEG_INFINITY);
+            let mut clipped = false;
             for &v in &tri.vertices {
                 let (a, b) = vertex_bounds[base + v as usize];
+                clipped |= a.is_nan();
                 lo = lo.min(a);
                 hi = hi.max(b);
+            }
+            if clipped {
+                (lo, hi) = self.clipped_bounds(tri);
             }
             if !(lo.x <= hi.x && lo.y <= hi.y) {
                 continue;
@@ -259,6 +310,22 @@ impl<'s> Prepared<'s> {
                 }
             }
         }
+    }
+
+    /// Raster bounds over every slice of a triangle that leaves the depth range: the
+    /// union of its pieces inside it.
+    fn clipped_bounds(&self, tri: &Triangle) -> (Vec2, Vec2) {
+        let mut lo = Vec2::splat(f32::INFINITY);
+        let mut hi = Vec2::splat(f32::NEG_INFINITY);
+        for k in 0..self.slices {
+            self.clipped_pieces(tri.mesh as usize, tri.vertices, k, |corners, _| {
+                for c in corners {
+                    lo = lo.min(c.truncate());
+                    hi = hi.max(c.truncate());
+                }
+            });
+        }
+        (lo, hi)
     }
 
     pub fn linearized_vertices(&self) -> u64 {
