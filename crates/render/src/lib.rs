@@ -19,8 +19,9 @@
 //! The frame is rendered bucket by bucket in parallel (rayon). Each bucket:
 //! 1. takes the triangles whose screen-space motion bounds overlap it (binned once
 //!    in [`prepare`](Prepared)),
-//! 2. instantiates each at every time slice and rasterizes it against that slice's
-//!    samples (`streak-raster`),
+//! 2. instantiates each at every time slice (clipped to the camera's depth range
+//!    where it leaves it) and rasterizes it against that slice's samples
+//!    (`streak-raster`),
 //! 3. shades the visible samples (per mode),
 //! 4. filters its samples into its own pixels and writes them to the film.
 //!
