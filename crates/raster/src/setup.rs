@@ -43,7 +43,6 @@ pub struct TriangleSetup {
     edges: [[i64; 3]; 3],
     /// Per edge, 0 for top-left edges and -1 otherwise: `E + bias >= 0` is inside.
     bias: [i64; 3],
-    area: i64,
     inv_area: f32,
     /// 1 / depth per vertex, in the original vertex order.
     inv_depth: Vec3,
@@ -87,7 +86,6 @@ impl TriangleSetup {
             v,
             edges,
             bias,
-            area,
             inv_area: 1.0 / area as f32,
             inv_depth: Vec3::new(1.0 / vertices[0].z, 1.0 / vertices[1].z, 1.0 / vertices[2].z),
             min,
@@ -125,12 +123,6 @@ impl TriangleSetup {
             }
         }
         (lo <= hi).then(|| ((lo.floor() as i64 - 1).max(self.min[0]), (hi.ceil() as i64 + 1).min(self.max[0])))
-    }
-
-    /// Twice the area in fixed-point units squared.
-    #[must_use]
-    pub fn area2(&self) -> i64 {
-        self.area
     }
 
     /// Coverage of the fixed-point sample position `(x, y)`.

@@ -153,8 +153,14 @@ impl<'s> Prepared<'s> {
     /// Raster position and depth of vertex `v` of `mesh` at slice `k`, exactly.
     #[inline]
     fn exact_position(&self, mesh: usize, v: u32, k: u32) -> Option<Vec3> {
+        self.projection.project(self.camera_position(mesh, v, k))
+    }
+
+    /// Camera-space position of vertex `v` of `mesh` at slice `k`.
+    #[inline]
+    fn camera_position(&self, mesh: usize, v: u32, k: u32) -> Vec3 {
         let f = &self.frames[mesh][k as usize];
-        self.projection.project(f.camera_from_object.transform_point3(f.points.eval(v as usize)))
+        f.camera_from_object.transform_point3(f.points.eval(v as usize))
     }
 
     /// The pieces of triangle `vertices` of `mesh` at slice `k` that lie in the
@@ -163,13 +169,12 @@ impl<'s> Prepared<'s> {
     /// the whole triangle's. Only meshes evaluated exactly can leave the depth range
     /// (linearization is skipped for those).
     pub fn clipped_pieces(&self, mesh: usize, vertices: [u32; 3], k: u32, mut piece: impl FnMut([Vec3; 3], Mat3)) {
-        let f = &self.frames[mesh][k as usize];
         let [near, far] = self.projection.depth_range();
         // (camera-space position, barycentrics in the whole triangle)
         let mut poly: Vec<(Vec3, Vec3)> = vertices
             .iter()
             .zip([Vec3::X, Vec3::Y, Vec3::Z])
-            .map(|(&v, b)| (f.camera_from_object.transform_point3(f.points.eval(v as usize)), b))
+            .map(|(&v, b)| (self.camera_position(mesh, v, k), b))
             .collect();
         if poly.iter().any(|(p, _)| !p.is_finite()) {
             return;
