@@ -1,10 +1,14 @@
 //! `streak`: render motion-blurred USD scenes by triangle undersampling.
 //!
 //! ```text
-//! streak render [SCENE] [-o OUT.exr] [--png FILE] [--res WxH] [--frame F] [--camera PRIM_PATH]
+//! streak render [SCENE] [-o OUT.exr] [--png FILE] [--res WxH] [--frame F | --frames A-B[xSTEP]]
+//!               [--tile I/N] [--camera PRIM_PATH]
 //!               [--spp N] [--time-slices T] [--bucket PX] [--threads N]
 //!               [--shading regular|undersampled] [--level L] [--shade-time open|center|close|FRACTION]
 //!               [--no-motion] [--seed N] [--stats FILE.json] [--quiet]
+//! streak merge TILE.exr... -o FULL.exr
+//! streak submit slurm SCENE --frames A-B [--tiles N] -o PATTERN [render options] [--partition P]
+//!                     [--time LIMIT] [--streak-bin PATH] [--dry-run] [--wait] [--resume]
 //! streak compare A.exr B.exr [--json]
 //! streak info SCENE [--frame F]
 //! ```
@@ -12,7 +16,9 @@
 mod compare;
 mod image_io;
 mod info;
+mod merge;
 mod render;
+mod submit;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -28,6 +34,11 @@ struct Cli {
 enum Command {
     /// Render a scene (the built-in fur ball when SCENE is omitted) to EXR.
     Render(Box<render::RenderArgs>),
+    /// Assemble the tiles of one frame (`render --tile I/N`) into the whole frame.
+    Merge(merge::MergeArgs),
+    /// Render a shot on a batch scheduler: one task per frame and tile, a merge per frame.
+    #[command(subcommand)]
+    Submit(submit::Scheduler),
     /// Compare two EXR images: PSNR, mean and max absolute error of RGB.
     Compare(compare::CompareArgs),
     /// Describe a scene: prims, triangles, curves, time samples, camera, lights.
@@ -46,6 +57,8 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Render(args) => render::run(&args),
+        Command::Merge(args) => merge::run(&args),
+        Command::Submit(scheduler) => submit::run(&scheduler),
         Command::Compare(args) => compare::run(&args),
         Command::Info(args) => info::run(&args),
     };

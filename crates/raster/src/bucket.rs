@@ -109,6 +109,25 @@ impl BucketGrid {
         }
     }
 
+    /// Part `part` (from 0) of the image cut into `parts` bands of whole bucket rows,
+    /// as even as the rows allow (sizes differ by at most one row): the pixels a tile
+    /// render of that part covers. `None` unless `part < parts <= rows()`.
+    #[must_use]
+    pub fn band(&self, part: u32, parts: u32) -> Option<Rect> {
+        let rows = self.rows();
+        if parts == 0 || part >= parts || parts > rows {
+            return None;
+        }
+        let row = |k: u32| (u64::from(k) * u64::from(rows) / u64::from(parts)) as u32;
+        let (r0, r1) = (row(part), row(part + 1));
+        Some(Rect {
+            x0: 0,
+            y0: (r0 * self.size) as i32,
+            x1: self.width as i32,
+            y1: (r1 * self.size).min(self.height) as i32,
+        })
+    }
+
     /// The range of bucket columns and rows overlapping the raster-space box
     /// `[min, max]` (inclusive), or `None` when it misses the image.
     #[must_use]
@@ -132,6 +151,28 @@ impl BucketGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bands_cut_the_image_into_whole_bucket_rows_once() {
+        let g = BucketGrid::new(70, 75, 16); // 5 bucket rows, the last 11 px high
+        for parts in 1..=5 {
+            let bands: Vec<Rect> = (0..parts).map(|p| g.band(p, parts).expect("a band")).collect();
+            assert_eq!(bands[0].y0, 0);
+            assert_eq!(bands.last().map(|b| b.y1), Some(75));
+            for pair in bands.windows(2) {
+                assert_eq!(pair[0].y1, pair[1].y0, "bands are contiguous");
+            }
+            for b in &bands {
+                assert_eq!((b.x0, b.x1), (0, 70));
+                assert_eq!(b.y0 % 16, 0, "bands start on a bucket row");
+                let rows = (b.height() as u32).div_ceil(16);
+                assert!(rows == 5 / parts || rows == 5 / parts + 1, "{parts} parts: {b:?}");
+            }
+        }
+        assert_eq!(g.band(0, 6), None, "more parts than bucket rows");
+        assert_eq!(g.band(3, 3), None);
+        assert_eq!(g.band(0, 0), None);
+    }
 
     #[test]
     fn buckets_tile_the_image_once() {

@@ -58,12 +58,19 @@ pub(crate) fn render_buckets(
     options: &RenderOptions,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> (Film, Vec<BucketStats>, Option<FrameCacheStats>) {
-    let film = Mutex::new(Film::new(options.width, options.height));
+    let image = prepared.grid.image();
+    let window = options.part.and_then(|p| p.rect(options.width, options.height, options.bucket_size)).unwrap_or(image);
+    let film = Mutex::new(Film::window([options.width, options.height], window));
     let frame_cache = (options.shading == ShadingMode::Undersampled && options.cache == CacheScope::Frame)
         .then(FrameCache::<Vec3>::new);
-    let total = prepared.grid.len();
+    // The buckets of the window (all of them without a part): a part is whole bucket
+    // rows, so each bucket is either in it or not.
+    let grid = &prepared.grid;
+    let buckets: Vec<usize> =
+        (0..grid.len()).filter(|&i| window.contains(grid.bucket(i).rect.x0, grid.bucket(i).rect.y0)).collect();
+    let total = buckets.len();
     let done = AtomicUsize::new(0);
-    let stats: Vec<BucketStats> = (0..total)
+    let stats: Vec<BucketStats> = buckets
         .into_par_iter()
         .map_init(
             || Scratch {

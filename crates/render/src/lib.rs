@@ -54,7 +54,7 @@ mod shadow;
 mod stats;
 
 pub use stats::{Seconds, Stats};
-pub use streak_raster::{Film, Filter, FilterKind};
+pub use streak_raster::{Film, Filter, FilterKind, Rect};
 pub use streak_subdiv::Level;
 
 use std::time::Instant;
@@ -140,6 +140,30 @@ pub struct RenderOptions {
     pub motion_tolerance: f32,
     /// Trace shadow rays towards shadow-casting lights.
     pub shadows: bool,
+    /// Render only this part of the frame (a tile of a split render); `None`: all of it.
+    pub part: Option<Part>,
+}
+
+/// Part `index` (from 0) of a frame cut into `count` bands of whole bucket rows
+/// ([`BucketGrid::band`](streak_raster::BucketGrid::band)).
+///
+/// A bucket's pixels depend only on the samples in its own pixels and in the filter's
+/// margin around them, which the bucket generates and rasterizes itself, so a part
+/// renders exactly the pixels the whole frame has there: tiles merge bit-identically.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Part {
+    pub index: u32,
+    pub count: u32,
+}
+
+impl Part {
+    /// The pixels part `self` covers in a `width` x `height` image cut into
+    /// `bucket_size` buckets, or `None` when there are fewer bucket rows than parts
+    /// or `index` is out of range.
+    #[must_use]
+    pub fn rect(self, width: u32, height: u32, bucket_size: u32) -> Option<Rect> {
+        streak_raster::BucketGrid::new(width, height, bucket_size).band(self.index, self.count)
+    }
 }
 
 impl Default for RenderOptions {
@@ -161,6 +185,7 @@ impl Default for RenderOptions {
             filter: Filter::default(),
             motion_tolerance: 0.1,
             shadows: true,
+            part: None,
         }
     }
 }
@@ -286,6 +311,16 @@ fn check_options(o: &RenderOptions) -> Result<(), RenderError> {
     }
     if o.threads == Some(0) {
         return bad("threads must be at least 1");
+    }
+    if let Some(part) = o.part
+        && part.rect(o.width, o.height, o.bucket_size).is_none()
+    {
+        let rows = o.height.div_ceil(o.bucket_size);
+        return Err(RenderError::InvalidOption(format!(
+            "tile {} of {} does not exist: the frame has {rows} bucket rows, so at most {rows} tiles",
+            part.index + 1,
+            part.count
+        )));
     }
     Ok(())
 }

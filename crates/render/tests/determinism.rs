@@ -109,3 +109,39 @@ fn the_seed_changes_the_samples() {
     let c = run(&s, &o);
     assert!(a.film.rgba == c.film.rgba);
 }
+
+#[test]
+fn tiles_are_exactly_the_whole_frame_cut_into_bands() {
+    // Each bucket samples its own pixels and the filter's margin, so a part of the
+    // frame holds bit for bit what the whole frame holds there, in every layer, at
+    // every shading mode and with a wide filter whose margin crosses the seams.
+    let (s, mut o) = fur(96, 72);
+    o.bucket_size = 16;
+    o.filter = Filter::new(FilterKind::Gaussian, 2.0).expect("a filter");
+    for shading in [ShadingMode::Regular, ShadingMode::Undersampled] {
+        o.shading = shading;
+        o.part = None;
+        let whole = run(&s, &o).film;
+        for count in [2, 3, 5] {
+            let mut covered = 0;
+            for index in 0..count {
+                o.part = Some(streak_render::Part { index, count });
+                let tile = run(&s, &o).film;
+                assert_eq!(tile.display, [96, 72]);
+                assert_eq!((tile.origin[0], tile.width), (0, 96), "a band spans the width");
+                assert_eq!(tile.origin[1] % 16, 0, "a band starts on a bucket row");
+                let rows = tile.origin[1] as usize..(tile.origin[1] + tile.height) as usize;
+                let span = rows.start * 96..rows.end * 96;
+                assert!(tile.rgba == whole.rgba[span.clone()], "{shading:?} tile {index}/{count}: colour");
+                assert!(tile.depth == whole.depth[span.clone()], "{shading:?} tile {index}/{count}: depth");
+                assert!(tile.sample_tests == whole.sample_tests[span.clone()]);
+                assert!(tile.shading == whole.shading[span]);
+                covered += tile.height;
+            }
+            assert_eq!(covered, 72, "{count} tiles cover the frame once");
+        }
+    }
+    o.part = Some(streak_render::Part { index: 0, count: 6 });
+    let err = streak_render::render(&s, &o, &|_, _| {}).expect_err("5 bucket rows cannot make 6 tiles");
+    assert!(err.to_string().contains("at most 5 tiles"), "{err}");
+}

@@ -202,6 +202,31 @@ pub struct LoadReport {
 /// cannot draw ([`UsdError::Unsupported`]), or a [`LoadOptions::camera`] that is not a
 /// camera ([`UsdError::Camera`]). The message is one line naming the file.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded, UsdError> {
+    open(path)?.load(options)
+}
+
+/// A stage opened once, to read one frame or many (a sequence) from.
+///
+/// Opening composes every layer; reading a frame only samples attributes, so a
+/// sequence opens its stage once. Like openusd's stage it is not `Send`: read on one
+/// thread, hand the plain [`Loaded`] scenes to others.
+pub struct OpenStage {
+    stage: openusd::usd::Stage,
+    file: String,
+}
+
+impl std::fmt::Debug for OpenStage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("OpenStage").field("file", &self.file).finish_non_exhaustive()
+    }
+}
+
+/// Opens the USD file at `path` (`.usda`, `.usdc`, `.usdz`, or `.usd` of either
+/// encoding) for [`OpenStage::load`].
+///
+/// # Errors
+/// As [`load`], for the file itself: [`UsdError::Io`] or [`UsdError::Parse`].
+pub fn open(path: &Path) -> Result<OpenStage, UsdError> {
     let file = path.display().to_string();
     let io = |source: std::io::Error| UsdError::Io { file: file.clone(), source };
     let meta = std::fs::metadata(path).map_err(io)?;
@@ -217,19 +242,42 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded, UsdError> {
     let Some(stage_path) = path.to_str() else {
         return Err(UsdError::Parse { file, message: "the path is not valid UTF-8, which openusd requires".into() });
     };
-    // openusd is young and may panic on a corrupt file; that must not take the
-    // caller down. The stage lives and dies inside the closure, so no broken state
-    // can be observed after an unwind. A failed allocation aborts instead of
-    // panicking, so crate files are first checked for absurd sizes.
-    let read = std::panic::AssertUnwindSafe(|| {
+    // A failed allocation aborts instead of panicking, so crate files are first
+    // checked for absurd sizes.
+    let stage = guarded(&file, || {
         if let Err(message) = crate_check::check(path) {
             return Err(UsdError::Parse { file: file.clone(), message: format!("corrupt crate file: {message}") });
         }
-        reader::read(stage_path, &file, options)
-    });
+        openusd::usd::Stage::open(stage_path)
+            .map_err(|e| UsdError::Parse { file: file.clone(), message: error::one_line(&format!("{e:#}")) })
+    })?;
+    Ok(OpenStage { stage, file })
+}
+
+impl OpenStage {
+    /// Reads the stage into a scene for frame [`LoadOptions::frame`].
+    ///
+    /// # Errors
+    /// As [`load`].
+    pub fn load(&self, options: &LoadOptions) -> Result<Loaded, UsdError> {
+        guarded(&self.file, || reader::read(&self.stage, &self.file, options))
+    }
+
+    /// The stage's `startTimeCode` and `endTimeCode`.
+    #[must_use]
+    pub fn time_range(&self) -> (f64, f64) {
+        (self.stage.start_time_code(), self.stage.end_time_code())
+    }
+}
+
+/// Runs `read`, turning a panic of the USD reader into a [`UsdError::Parse`] naming
+/// `file`. openusd is young and may panic on a corrupt file; that must not take the
+/// caller down. The stage is only read inside `read`, and a stage whose reading
+/// panicked is not read again by callers that stop at the error.
+fn guarded<T>(file: &str, read: impl FnOnce() -> Result<T, UsdError>) -> Result<T, UsdError> {
     let result = {
         let _quiet = quiet_panic::Guard::new();
-        std::panic::catch_unwind(read)
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(read))
     };
     match result {
         Ok(result) => result,
@@ -239,7 +287,10 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Loaded, UsdError> {
                 .map(|s| (*s).to_owned())
                 .or_else(|| payload.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".to_owned());
-            Err(UsdError::Parse { file, message: error::one_line(&format!("the USD reader failed: {what}")) })
+            Err(UsdError::Parse {
+                file: file.to_owned(),
+                message: error::one_line(&format!("the USD reader failed: {what}")),
+            })
         }
     }
 }

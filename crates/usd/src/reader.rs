@@ -92,9 +92,8 @@ struct Reader<'a> {
     times: Vec<f64>,
 }
 
-pub(crate) fn read(stage_path: &str, file: &str, options: &LoadOptions) -> Result<Loaded, UsdError> {
+pub(crate) fn read(stage: &Stage, file: &str, options: &LoadOptions) -> Result<Loaded, UsdError> {
     let ctx = Ctx { file: file.to_owned() };
-    let stage = Stage::open(stage_path).map_err(|e| ctx.parse(format!("{e:#}")))?;
 
     let start = stage.start_time_code();
     let end = stage.end_time_code();
@@ -120,7 +119,7 @@ pub(crate) fn read(stage_path: &str, file: &str, options: &LoadOptions) -> Resul
 
     let mut reader = Reader {
         ctx,
-        stage: &stage,
+        stage,
         frame,
         tcps,
         root,
