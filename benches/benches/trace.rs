@@ -71,10 +71,9 @@ fn shadow_rays(bvh: &Bvh, primary: &[Ray], lights: &[Light], epsilon: f32) -> Ve
         let Some(hit) = bvh.closest_hit(ray) else { continue };
         let p = ray.at(hit.t);
         for light in lights {
-            let (direction, t_max) = match *light {
-                Light::Distant { direction, .. } => (-direction.normalize(), f32::INFINITY),
-                Light::Sphere { position, .. } => ((position - p).normalize(), (position - p).length()),
-            };
+            // Toward the light's centre (its one-direction form), as hard shadows do.
+            let Some(incident) = light.incident(p) else { continue };
+            let (direction, t_max) = (incident.direction, incident.distance);
             rays.push(Ray::new(p + direction * epsilon, direction, 0.0, t_max - epsilon, ray.time));
         }
     }

@@ -73,6 +73,11 @@ pub struct RenderArgs {
     /// Trace no shadow rays (lights still light everything they face).
     #[arg(long)]
     pub(crate) no_shadows: bool,
+    /// Shadow rays per shading point for each light with extent (sphere, rect, disk,
+    /// cylinder and dome lights, distant lights with an angle), stratified: soft
+    /// shadows. Undersampled nodes take as many as regular samples.
+    #[arg(long, default_value_t = 1)]
+    pub(crate) light_samples: u32,
     /// Seed of every random number.
     #[arg(long, default_value_t = 0)]
     pub(crate) seed: u32,
@@ -118,6 +123,7 @@ impl RenderArgs {
             shade_time,
             no_motion,
             no_shadows,
+            light_samples,
             seed,
             filter,
             filter_radius,
@@ -164,6 +170,7 @@ impl RenderArgs {
                 ShadeTime::Fraction(f) => f.to_string(),
             }),
         );
+        opt("--light-samples", Some(light_samples.to_string()));
         opt("--seed", Some(seed.to_string()));
         opt("--filter", name(&|| filter.to_possible_value()));
         opt("--filter-radius", filter_radius.map(|r| r.to_string()));
@@ -431,6 +438,7 @@ fn render_options(args: &RenderArgs, scene: &Scene) -> Result<RenderOptions, Str
         motion_tolerance: args.motion_tolerance,
         shadows: !args.no_shadows,
         part: args.tile.map(|(i, n)| Part { index: i - 1, count: n }),
+        light_samples: args.light_samples,
     })
 }
 
@@ -638,7 +646,7 @@ mod tests {
         let lines = [
             "scene.usda -o out.####.exr --png p.png --res 320x240 --frames -2-8x3 --tile 2/3 --camera /Cam --spp 7 \
              --time-slices 5 --bucket 24 --threads 3 --shading regular --cache bucket --level 3 --shading-rate 0.5 \
-             --shade-time 0.25 --no-motion --no-shadows --seed 9 --filter blackman-harris --filter-radius 1.75 \
+             --shade-time 0.25 --no-motion --no-shadows --light-samples 6 --seed 9 --filter blackman-harris --filter-radius 1.75 \
              --motion-tolerance 0 --stats s.json --quiet",
             "--frame 12.5 --level auto --shade-time close --filter gaussian",
             "",

@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 use streak_cache::{FrameCache, NodeKey, POSITION_SCALE, ShadingCache};
 use streak_raster::{Film, LinearVertex, MovingTriangle, Rect, SampleSet, Tile, TriangleSetup, Visibility};
-use streak_shade::{ShadingPoint, Unoccluded, shade_occluded};
+use streak_shade::{LightSampler, ShadingPoint, Unoccluded, shade_sampled};
 use streak_subdiv::Level;
 
 /// Counts from one bucket.
@@ -193,7 +193,12 @@ fn render_bucket(
                     stats.shading_samples += 1;
                     let nodes = [bary];
                     let mut out = [Vec3::ZERO];
-                    shade_points(prepared, &c, eye, Moment::Time(u), Some(global), tri, &nodes, &mut out, &rays);
+                    // Light samples hashed from the pixel and the sample, like its time.
+                    let w = region.width() as usize;
+                    let pixel = [(region.x0 + (p % w) as i32) as u32, (region.y0 + (p / w) as i32) as u32];
+                    let sample = (i - s.samples.pixel_samples(p).start) as u32;
+                    let key = |_: usize| (pixel, sample);
+                    shade_points(prepared, &c, eye, Moment::Time(u), Some(global), tri, &nodes, &mut out, &rays, &key);
                     out[0]
                 }
                 ShadingMode::Undersampled => {
@@ -217,7 +222,7 @@ fn render_bucket(
                             let (key, spec) = node_at(prepared, n, global, tri, i, j);
                             let c = *s.memo.entry(key.get()).or_insert_with(|| {
                                 s.shading_per_pixel[p] = s.shading_per_pixel[p].saturating_add(1);
-                                cache.get_or_shade(key, || shade_node(prepared, spec, global, tri, &rays))
+                                cache.get_or_shade(key, || shade_node(prepared, key, spec, global, tri, &rays))
                             });
                             color += c * w;
                         }
@@ -231,6 +236,8 @@ fn render_bucket(
                             Some(cache) => gather_nodes(prepared, cache, level, global, tri, out, &rays),
                             None => {
                                 let c = corners(frame, tri.vertices);
+                                // Per-bucket nodes: hashed from the triangle and the node.
+                                let key = |index: usize| ([global, NODE_KEY_SALT], index as u32);
                                 shade_points(
                                     prepared,
                                     &c,
@@ -241,6 +248,7 @@ fn render_bucket(
                                     nodes,
                                     out,
                                     &rays,
+                                    &key,
                                 );
                             }
                         }
@@ -549,12 +557,19 @@ fn gather_nodes(
 ) {
     for (index, o) in out.iter_mut().enumerate() {
         let (key, spec) = node(prepared, level, global, tri, index);
-        *o = cache.get_or_shade(key, || shade_node(prepared, spec, global, tri, rays));
+        *o = cache.get_or_shade(key, || shade_node(prepared, key, spec, global, tri, rays));
     }
 }
 
 /// The colour of one frame-cache node, computed from its key's vertices alone.
-fn shade_node(prepared: &Prepared<'_>, spec: NodeSpec, global: u32, tri: Triangle, rays: &RayCounter) -> Vec3 {
+fn shade_node(
+    prepared: &Prepared<'_>,
+    key: NodeKey,
+    spec: NodeSpec,
+    global: u32,
+    tri: Triangle,
+    rays: &RayCounter,
+) -> Vec3 {
     let frame = &prepared.shade_frames[tri.mesh as usize];
     let (c, b, ignore) = match spec {
         NodeSpec::Vertex(v) => (corners(frame, [v, v, v]), Vec3::X, None),
@@ -562,7 +577,10 @@ fn shade_node(prepared: &Prepared<'_>, spec: NodeSpec, global: u32, tri: Triangl
         NodeSpec::Face(b) => (corners(frame, tri.vertices), b, Some(global)),
     };
     let mut colour = [Vec3::ZERO];
-    shade_points(prepared, &c, frame.eye, Moment::Shade, ignore, tri, &[b], &mut colour, rays);
+    // Light samples hashed from the node's key: the same whoever shades it.
+    let k = key.get();
+    let light_key = |_: usize| ([k as u32, (k >> 32) as u32 ^ NODE_KEY_SALT], 0);
+    shade_points(prepared, &c, frame.eye, Moment::Shade, ignore, tri, &[b], &mut colour, rays, &light_key);
     colour[0]
 }
 
@@ -620,20 +638,57 @@ fn shade_points(
     points: &[Vec3],
     out: &mut [Vec3],
     rays: &RayCounter,
+    keys: &dyn Fn(usize) -> LightKey,
 ) {
     let m = material(prepared, tri.mesh);
     let lights = &prepared.scene.lights;
-    for (b, o) in points.iter().zip(out.iter_mut()) {
+    for (index, (b, o)) in points.iter().zip(out.iter_mut()).enumerate() {
         let point = shading_point(eye, c, *b);
+        let (key, sample) = keys(index);
+        let strata = Strata { seed: prepared.seed, key, sample, count: prepared.light_samples };
         *o = match &prepared.shadows {
             Some(bvh) => {
                 let query = ShadowQuery { bvh, moment, ignore, normal: point.normal, rays };
-                shade_occluded(m, lights, &point, &query)
+                shade_sampled(m, lights, &point, &query, &strata)
             }
-            None => shade_occluded(m, lights, &point, &Unoccluded),
+            None => shade_sampled(m, lights, &point, &Unoccluded, &strata),
         };
     }
 }
+
+/// What a shading point's light samples are hashed from: two words naming the point
+/// (a pixel, or a node) and a sample index.
+type LightKey = ([u32; 2], u32);
+
+/// Keeps node keys' hashes apart from pixels' (whose second word is a row number).
+const NODE_KEY_SALT: u32 = 0x8000_0000;
+
+/// `count` stratified points of `[0, 1)^2` per light: the Hammersley set, shifted by
+/// a hashed offset per (point, sample, light) (Cranley-Patterson rotation).
+struct Strata {
+    seed: u32,
+    key: [u32; 2],
+    sample: u32,
+    count: u32,
+}
+
+impl LightSampler for Strata {
+    fn count(&self, _light: usize) -> u32 {
+        self.count.max(1)
+    }
+
+    fn point(&self, light: usize, index: u32) -> [f32; 2] {
+        let n = self.count.max(1);
+        let dim = LIGHT_DIMENSION + 2 * light as u32;
+        let shift =
+            |d: u32| streak_raster::sampling::unit(streak_raster::sampling::hash(self.seed, self.key, self.sample, d));
+        let hammersley = [(index as f32 + 0.5) / n as f32, (index.reverse_bits() >> 8) as f32 / (1u32 << 24) as f32];
+        [(hammersley[0] + shift(dim)).fract(), (hammersley[1] + shift(dim + 1)).fract()]
+    }
+}
+
+/// The first hash dimension of light samples, clear of the visibility samples' own.
+const LIGHT_DIMENSION: u32 = 1 << 20;
 
 #[cfg(test)]
 mod tests {

@@ -142,6 +142,10 @@ pub struct RenderOptions {
     pub shadows: bool,
     /// Render only this part of the frame (a tile of a split render); `None`: all of it.
     pub part: Option<Part>,
+    /// Shadow rays per shading point per light with extent (area, sphere and dome
+    /// lights, distant lights with an angle), stratified; lights without extent take
+    /// one. An undersampled node takes as many as a regular sample.
+    pub light_samples: u32,
 }
 
 /// Part `index` (from 0) of a frame cut into `count` bands of whole bucket rows
@@ -186,6 +190,7 @@ impl Default for RenderOptions {
             motion_tolerance: 0.1,
             shadows: true,
             part: None,
+            light_samples: 1,
         }
     }
 }
@@ -308,6 +313,9 @@ fn check_options(o: &RenderOptions) -> Result<(), RenderError> {
         && !(rate.is_finite() && rate > 0.0)
     {
         return bad("shading rate must be finite and > 0");
+    }
+    if o.light_samples == 0 || o.light_samples > 1024 {
+        return bad("light samples must be between 1 and 1024");
     }
     if o.threads == Some(0) {
         return bad("threads must be at least 1");

@@ -113,6 +113,9 @@ pub(crate) struct Prepared<'s> {
     pub edges: Vec<[u32; 3]>,
     /// Shadow rays, when any light casts shadows and they are enabled.
     pub shadows: Option<crate::shadow::ShadowBvh>,
+    /// The seed of every random number, and the samples per light with extent.
+    pub seed: u32,
+    pub light_samples: u32,
 }
 
 impl<'s> Prepared<'s> {
@@ -184,6 +187,8 @@ impl<'s> Prepared<'s> {
             areas: Vec::new(),
             fine_levels: Vec::new(),
             shadows: None,
+            seed: options.seed,
+            light_samples: options.light_samples,
         };
         if options.shading == crate::ShadingMode::Undersampled && options.cache == crate::CacheScope::Frame {
             prepared.number_edges();

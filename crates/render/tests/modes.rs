@@ -101,6 +101,9 @@ fn regular_shading_sees_a_highlight_move_undersampled_does_not() {
     let light = Light::sphere(Vec3::new(-2.0, 0.0, 1.0), 0.1, Vec3::ONE, 50.0, 0.0);
     let s = scene(vec![m], vec![Material { diffuse: Vec3::ONE, ..Material::default() }], vec![light]);
     let mut o = options(64, 64);
+    // Enough rays towards the sphere that its soft lighting is smooth: this is about
+    // when shading happens, not about noise.
+    o.light_samples = 16;
     o.shading = ShadingMode::Regular;
     let regular = run(&s, &o);
     o.shading = ShadingMode::Undersampled;
@@ -113,7 +116,12 @@ fn regular_shading_sees_a_highlight_move_undersampled_does_not() {
     let left = |out: &streak_render::Output| unpremultiplied(out.film.rgba[row + 14]);
     let right = |out: &streak_render::Output| unpremultiplied(out.film.rgba[row + 50]);
     assert!(left(&regular) > 2.0 * right(&regular), "{} vs {}", left(&regular), right(&regular));
-    assert!((left(&under) - right(&under)).abs() < 0.25 * left(&under).max(right(&under)));
+    assert!(
+        (left(&under) - right(&under)).abs() < 0.25 * left(&under).max(right(&under)),
+        "{} vs {}",
+        left(&under),
+        right(&under)
+    );
 }
 
 #[test]

@@ -5,35 +5,7 @@ mod common;
 use common::*;
 use glam::Vec3;
 use streak_render::{Level, RenderOptions, ShadingMode};
-use streak_scene::{Light, Material, Mesh, PointSamples, Scene};
-
-/// A UV sphere of `radius` at `centre` with vertex normals.
-fn sphere(centre: Vec3, radius: f32, material: usize) -> Mesh {
-    let (rings, segments) = (24u32, 48u32);
-    let mut points = Vec::new();
-    let mut normals = Vec::new();
-    for r in 0..=rings {
-        let theta = std::f32::consts::PI * r as f32 / rings as f32;
-        for s in 0..segments {
-            let phi = std::f32::consts::TAU * s as f32 / segments as f32;
-            let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin());
-            points.push(centre + n * radius);
-            normals.push(n);
-        }
-    }
-    let mut triangles = Vec::new();
-    for r in 0..rings {
-        for s in 0..segments {
-            let (a, b) = (r * segments + s, r * segments + (s + 1) % segments);
-            let (c, d) = (a + segments, b + segments);
-            triangles.push([a, c, b]);
-            triangles.push([b, c, d]);
-        }
-    }
-    let mut m = mesh(PointSamples::fixed(points), triangles, material);
-    m.normals = Some(PointSamples::fixed(normals));
-    m
-}
+use streak_scene::{Light, Material, PointSamples, Scene};
 
 /// A sphere in front of a wall (one quad), lit by a DistantLight from 30 degrees to
 /// the side: the sphere's shadow falls on the wall, right of the sphere.
@@ -98,6 +70,9 @@ fn a_big_glossy_triangle_keeps_its_highlight() {
     let light = Light::sphere(Vec3::new(0.5, 0.3, 4.0), 0.2, Vec3::ONE, 20.0, 0.0);
     let mut s = scene(vec![mesh(PointSamples::fixed(p), vec![[0, 1, 2]], 0)], vec![glossy], vec![light]);
     s.aspect_ratio_conform_policy = streak_raster::ConformPolicy::AdjustApertureHeight;
+    // The sphere is sampled: enough rays that its soft light is smooth at every node,
+    // as the highlight's shape is the point here, not noise.
+    let options_for = |mode| RenderOptions { light_samples: 16, ..options_for(mode) };
     let auto = run(&s, &options_for(ShadingMode::Undersampled));
     let regular = run(&s, &options_for(ShadingMode::Regular));
     let db = psnr(&auto, &regular);

@@ -39,6 +39,10 @@
 //! assert!((l.x - std::f32::consts::FRAC_1_PI).abs() < 1e-6);
 //! ```
 
+mod light;
+
+pub use light::{Incident, Light, blackbody};
+
 use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
 
@@ -85,30 +89,6 @@ impl Material {
     }
 }
 
-/// A light source, in world space.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Light {
-    /// Light arriving from infinitely far away, travelling along `direction`.
-    Distant { direction: Vec3, radiance: Vec3, shadows: bool },
-    /// A spherical light of `radius` at `position`. `radiance` is
-    /// `color * intensity * 2^exposure`; with `normalize` the emitted radiance is that
-    /// over the surface area `4 pi radius^2` (and stays finite as the radius goes to
-    /// 0). `point`: emitted from the centre (UsdLux `treatAsPoint`).
-    Sphere { position: Vec3, radius: f32, radiance: Vec3, normalize: bool, point: bool, shadows: bool },
-}
-
-/// Light arriving at a point.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Incident {
-    /// Unit direction from the point towards the light.
-    pub direction: Vec3,
-    /// Irradiance on a surface facing the light.
-    pub irradiance: Vec3,
-    /// Distance to the light's surface (infinite for distant lights).
-    pub distance: f32,
-    pub shadows: bool,
-}
-
 /// Whether the way from a point towards a light is blocked: the renderer's shadow
 /// rays.
 pub trait Occlusion {
@@ -127,94 +107,14 @@ impl Occlusion for Unoccluded {
     }
 }
 
-impl Light {
-    /// A `DistantLight`: `direction` is where the light travels (USD: the light's -Z).
-    #[must_use]
-    pub fn distant(direction: Vec3, color: Vec3, intensity: f32, exposure: f32) -> Self {
-        Self::Distant {
-            direction: direction.normalize_or(Vec3::NEG_Z),
-            radiance: color * intensity * exposure.exp2(),
-            shadows: true,
-        }
-    }
-
-    /// A `SphereLight`, unnormalized, as an area light (a negative or NaN radius is 0).
-    #[must_use]
-    pub fn sphere(position: Vec3, radius: f32, color: Vec3, intensity: f32, exposure: f32) -> Self {
-        Self::Sphere {
-            position,
-            radius: radius.max(0.0),
-            radiance: color * intensity * exposure.exp2(),
-            normalize: false,
-            point: false,
-            shadows: true,
-        }
-    }
-
-    /// The same light with its radiance divided by its surface area or not (USD
-    /// `inputs:normalize`; distant lights are unchanged, as their angle is 0).
-    #[must_use]
-    pub fn normalized(mut self, enable: bool) -> Self {
-        if let Self::Sphere { normalize, .. } = &mut self {
-            *normalize = enable;
-        }
-        self
-    }
-
-    /// The same sphere light approximated by a point at its centre or not (USD
-    /// `treatAsPoint`); distant lights are unchanged.
-    #[must_use]
-    pub fn treated_as_point(mut self, enable: bool) -> Self {
-        if let Self::Sphere { point, .. } = &mut self {
-            *point = enable;
-        }
-        self
-    }
-
-    /// Whether the light casts shadows (USD `inputs:shadow:enable`).
-    #[must_use]
-    pub fn casts_shadows(&self) -> bool {
-        match self {
-            Self::Distant { shadows, .. } | Self::Sphere { shadows, .. } => *shadows,
-        }
-    }
-
-    /// The same light, casting shadows or not (USD `inputs:shadow:enable`).
-    #[must_use]
-    pub fn with_shadows(mut self, enable: bool) -> Self {
-        match &mut self {
-            Self::Distant { shadows, .. } | Self::Sphere { shadows, .. } => *shadows = enable,
-        }
-        self
-    }
-
-    /// The light arriving at `p`, or `None` when `p` is inside the light.
-    #[must_use]
-    pub fn incident(&self, p: Vec3) -> Option<Incident> {
-        match *self {
-            Self::Distant { direction, radiance, shadows } => {
-                Some(Incident { direction: -direction, irradiance: radiance, distance: f32::INFINITY, shadows })
-            }
-            Self::Sphere { position, radius, radiance, normalize, point, shadows } => {
-                let d = position - p;
-                let dist2 = d.length_squared();
-                let inside = if point { dist2 == 0.0 } else { dist2 <= radius * radius };
-                if inside || !dist2.is_finite() {
-                    return None;
-                }
-                // Intensity (irradiance times distance squared): radiance times the
-                // projected area pi r^2, or over the area 4 pi r^2 when normalized.
-                let intensity = if normalize { radiance * 0.25 } else { radiance * (PI * radius * radius) };
-                let dist = dist2.sqrt();
-                Some(Incident {
-                    direction: d / dist,
-                    irradiance: intensity / dist2,
-                    distance: if point { dist } else { dist - radius },
-                    shadows,
-                })
-            }
-        }
-    }
+/// Where a shading point's light samples come from: `count` stratified points of
+/// `[0, 1)^2` per light, the renderer's hashed random numbers (so that images are
+/// deterministic).
+pub trait LightSampler {
+    /// Samples for light `light` (at least 1).
+    fn count(&self, light: usize) -> u32;
+    /// Sample `index` of `count(light)` for light `light`.
+    fn point(&self, light: usize, index: u32) -> [f32; 2];
 }
 
 /// Where and how a surface is seen, in world space, at one moment.
@@ -236,51 +136,91 @@ pub fn shade(material: &Material, lights: &[Light], point: &ShadingPoint) -> Vec
 }
 
 /// Outgoing radiance towards the eye, with each shadow-casting light's visibility
-/// from `occlusion`.
+/// from `occlusion`, every light taken as arriving from one direction
+/// ([`Light::incident`]): hard shadows.
 #[must_use]
 pub fn shade_occluded(material: &Material, lights: &[Light], point: &ShadingPoint, occlusion: &impl Occlusion) -> Vec3 {
-    let lit = |i: &Incident| !(i.shadows && occlusion.occluded(point.position, i.direction, i.distance));
     let mut out = material.emissive;
+    for light in lights {
+        if let Some(incident) = light.incident(point.position) {
+            out += reflect(material, point, &incident, occlusion);
+        }
+    }
+    out
+}
+
+/// Outgoing radiance towards the eye, each light sampled `sampler.count(light)` times
+/// ([`Light::sample`]; once for lights without extent), each sample with its own
+/// shadow ray: soft shadows, area lights and domes.
+#[must_use]
+pub fn shade_sampled(
+    material: &Material,
+    lights: &[Light],
+    point: &ShadingPoint,
+    occlusion: &impl Occlusion,
+    sampler: &impl LightSampler,
+) -> Vec3 {
+    let mut out = material.emissive;
+    let normal = match (material.model, point.tangent) {
+        (Model::Hair, Some(_)) => None,
+        _ => Some(if point.normal.dot(point.to_eye) < 0.0 { -point.normal } else { point.normal }),
+    };
+    for (l, light) in lights.iter().enumerate() {
+        if light.is_delta() {
+            if let Some(incident) = light.incident(point.position) {
+                out += reflect(material, point, &incident, occlusion);
+            }
+            continue;
+        }
+        let n = sampler.count(l).max(1);
+        let mut sum = Vec3::ZERO;
+        for i in 0..n {
+            if let Some(incident) = light.sample(point.position, normal, sampler.point(l, i)) {
+                sum += reflect(material, point, &incident, occlusion);
+            }
+        }
+        out += sum / n as f32;
+    }
+    out
+}
+
+/// The light `incident` reflects towards the eye, zero when occluded.
+fn reflect(material: &Material, point: &ShadingPoint, incident: &Incident, occlusion: &impl Occlusion) -> Vec3 {
+    let lit = |i: &Incident| !(i.shadows && occlusion.occluded(point.position, i.direction, i.distance));
+    let (wi, e) = (incident.direction, incident.irradiance);
     match (material.model, point.tangent) {
         (Model::Hair, Some(t)) => {
-            let exponent = material.specular_exponent();
-            for light in lights {
-                let Some(incident) = light.incident(point.position).filter(lit) else { continue };
-                let (wi, e) = (incident.direction, incident.irradiance);
-                let t_l = t.dot(wi).clamp(-1.0, 1.0);
-                let t_e = t.dot(point.to_eye).clamp(-1.0, 1.0);
-                let sin_l = (1.0 - t_l * t_l).max(0.0).sqrt();
-                let sin_e = (1.0 - t_e * t_e).max(0.0).sqrt();
-                let diffuse = material.diffuse * FRAC_1_PI * sin_l;
-                let cos_spec = (sin_l * sin_e - t_l * t_e).max(0.0);
-                // Kajiya-Kay's lobe, unnormalized as in the paper.
-                let specular = material.specular * cos_spec.powf(exponent) * sin_l;
-                out += e * (diffuse + specular);
+            if !lit(incident) {
+                return Vec3::ZERO;
             }
+            let exponent = material.specular_exponent();
+            let t_l = t.dot(wi).clamp(-1.0, 1.0);
+            let t_e = t.dot(point.to_eye).clamp(-1.0, 1.0);
+            let sin_l = (1.0 - t_l * t_l).max(0.0).sqrt();
+            let sin_e = (1.0 - t_e * t_e).max(0.0).sqrt();
+            let diffuse = material.diffuse * FRAC_1_PI * sin_l;
+            let cos_spec = (sin_l * sin_e - t_l * t_e).max(0.0);
+            // Kajiya-Kay's lobe, unnormalized as in the paper.
+            let specular = material.specular * cos_spec.powf(exponent) * sin_l;
+            e * (diffuse + specular)
         }
         _ => {
             // Two-sided: flip the normal towards the eye.
             let n = if point.normal.dot(point.to_eye) < 0.0 { -point.normal } else { point.normal };
-            let exponent = material.specular_exponent();
-            let has_specular = material.specular != Vec3::ZERO;
-            for light in lights {
-                let Some(incident) = light.incident(point.position) else { continue };
-                let (wi, e) = (incident.direction, incident.irradiance);
-                let cos = n.dot(wi);
-                if cos <= 0.0 || !lit(&incident) {
-                    continue;
-                }
-                let mut f = material.diffuse * FRAC_1_PI;
-                if has_specular {
-                    let h = (wi + point.to_eye).normalize_or_zero();
-                    let n_h = n.dot(h).max(0.0);
-                    f += material.specular * ((exponent + 8.0) / (8.0 * PI)) * n_h.powf(exponent);
-                }
-                out += e * f * cos;
+            let cos = n.dot(wi);
+            if cos <= 0.0 || !lit(incident) {
+                return Vec3::ZERO;
             }
+            let mut f = material.diffuse * FRAC_1_PI;
+            if material.specular != Vec3::ZERO {
+                let exponent = material.specular_exponent();
+                let h = (wi + point.to_eye).normalize_or_zero();
+                let n_h = n.dot(h).max(0.0);
+                f += material.specular * ((exponent + 8.0) / (8.0 * PI)) * n_h.powf(exponent);
+            }
+            e * f * cos
         }
     }
-    out
 }
 
 #[cfg(test)]

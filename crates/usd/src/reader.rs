@@ -30,11 +30,6 @@ const UNSUPPORTED: &[&str] = &[
     "NurbsPatch",
     "TetMesh",
     "Volume",
-    "RectLight",
-    "DiskLight",
-    "DomeLight",
-    "DomeLight_1",
-    "CylinderLight",
     "GeometryLight",
     "PortalLight",
     "PluginLight",
@@ -177,7 +172,8 @@ impl Reader<'_> {
                         curves.push(c);
                     }
                 }
-                "DistantLight" | "SphereLight" => {
+                "DistantLight" | "SphereLight" | "RectLight" | "DiskLight" | "CylinderLight" | "DomeLight"
+                | "DomeLight_1" => {
                     lights.push(self.light(&prim, path, &type_name)?);
                     light_paths.push(p.to_owned());
                 }
@@ -780,54 +776,108 @@ impl Reader<'_> {
                 _ => return Err(attr.invalid(format!("expected a finite color3f, got {}", values::kind(&v)))),
             },
         };
-        if input("enableColorTemperature")?.is_some_and(|(v, _)| values::boolean(&v) == Some(true)) {
-            warnings.push(format!("{p}: enableColorTemperature is not supported; using inputs:color alone"));
-        }
-        // UsdLuxShadowAPI's `inputs:shadow:enable`, true by default.
-        let shadows = match input("shadow:enable")? {
-            None => true,
-            Some((v, attr)) => {
-                values::boolean(&v).ok_or_else(|| attr.invalid(format!("expected a bool, got {}", values::kind(&v))))?
-            }
-        };
-        self.warnings.extend(warnings);
-        if distant {
-            let direction = m.transform_vector3(DVec3::NEG_Z).as_vec3();
-            return Ok(Light::distant(direction, color, intensity, exposure).with_shadows(shadows));
-        }
-        // UsdLuxLightAPI's `inputs:normalize` (false by default) divides the radiance
-        // by the world-space surface area; SphereLight's `treatAsPoint` (false by
-        // default) allows a point approximation.
-        let flag = |found: Option<(Value, Attr<'_>)>| -> Result<bool, UsdError> {
+        let flag = |found: Option<(Value, Attr<'_>)>, default: bool| -> Result<bool, UsdError> {
             match found {
-                None => Ok(false),
+                None => Ok(default),
                 Some((v, attr)) => values::boolean(&v)
                     .ok_or_else(|| attr.invalid(format!("expected a bool, got {}", values::kind(&v)))),
             }
         };
-        let normalize = flag(input("normalize")?)?;
-        let treat_as_point = Attr::new(&ctx, prim, p, "treatAsPoint");
-        let point = flag(treat_as_point.at(self.frame)?.map(|v| (v, treat_as_point)))?;
-        let radius = match input("radius")? {
-            None => 0.5,
-            Some((v, attr)) => match values::scalar(&v) {
-                Some(r) if r.is_finite() && r >= 0.0 => r as f32,
-                Some(r) => return Err(attr.invalid(format!("{r} is not a finite radius >= 0"))),
-                None => return Err(attr.invalid(format!("expected a number, got {}", values::kind(&v)))),
-            },
+        // UsdLuxLightAPI: a black body's colour multiplies `color` when enabled
+        // (colorTemperature's fallback is 6500 K).
+        let color = if flag(input("enableColorTemperature")?, false)? {
+            color * streak_shade::blackbody(number("colorTemperature", 6500.0)?)
+        } else {
+            color
         };
-        let scale = (m.x_axis.truncate().length() + m.y_axis.truncate().length() + m.z_axis.truncate().length()) / 3.0;
-        let radius = radius * scale as f32;
-        if radius == 0.0 && !normalize {
-            self.warnings.push(format!(
-                "{p}: a SphereLight of radius 0 has no area and emits no light unless inputs:normalize is on"
-            ));
-        }
-        let position = m.transform_point3(DVec3::ZERO).as_vec3();
-        Ok(Light::sphere(position, radius, color, intensity, exposure)
-            .normalized(normalize)
-            .treated_as_point(point)
-            .with_shadows(shadows))
+        // UsdLuxShadowAPI's `inputs:shadow:enable`, true by default.
+        let shadows = flag(input("shadow:enable")?, true)?;
+        // UsdLuxLightAPI's `inputs:normalize` (false by default) divides the radiance
+        // by the world-space surface area.
+        let normalize = flag(input("normalize")?, false)?;
+        let length = |base: &str, default: f64| -> Result<f32, UsdError> {
+            let x = number(base, default)?;
+            if x >= 0.0 {
+                Ok(x)
+            } else {
+                Err(Attr::new(&ctx, prim, p, format!("inputs:{base}")).invalid(format!("{x} is negative")))
+            }
+        };
+        let axis = |v: DVec3| m.transform_vector3(v).as_vec3();
+        let center = m.transform_point3(DVec3::ZERO).as_vec3();
+        let light = match type_name {
+            "DistantLight" => {
+                // inputs:angle: the angular diameter in degrees, 0.53 by default (the sun).
+                let angle = number("angle", 0.53)?;
+                Light::distant(axis(DVec3::NEG_Z), color, intensity, exposure).with_angle(angle)
+            }
+            "RectLight" => {
+                let (w, h) = (f64::from(length("width", 1.0)?), f64::from(length("height", 1.0)?));
+                if input("texture:file")?.is_some() {
+                    warnings.push(format!("{p}: RectLight texture:file is not supported; using inputs:color"));
+                }
+                let radiance = color * intensity * exposure.exp2();
+                Light::Rect {
+                    center,
+                    u: axis(DVec3::X * (w / 2.0)),
+                    v: axis(DVec3::Y * (h / 2.0)),
+                    radiance,
+                    normalize,
+                    shadows,
+                }
+            }
+            "DiskLight" => {
+                let r = f64::from(length("radius", 0.5)?);
+                let radiance = color * intensity * exposure.exp2();
+                Light::Disk { center, u: axis(DVec3::X * r), v: axis(DVec3::Y * r), radiance, normalize, shadows }
+            }
+            "CylinderLight" => {
+                let (l, r) = (f64::from(length("length", 1.0)?), f64::from(length("radius", 0.5)?));
+                // treatAsLine: UsdLux's hint that the cylinder may be a line; the
+                // cylinder itself is as good an answer and keeps its power.
+                let radiance = color * intensity * exposure.exp2();
+                Light::Cylinder {
+                    center,
+                    axis: axis(DVec3::X * (l / 2.0)),
+                    u: axis(DVec3::Y * r),
+                    v: axis(DVec3::Z * r),
+                    radiance,
+                    normalize,
+                    shadows,
+                }
+            }
+            "DomeLight" | "DomeLight_1" => {
+                if input("texture:file")?.is_some() {
+                    warnings.push(format!("{p}: DomeLight texture:file is not supported yet; using inputs:color"));
+                }
+                Light::Dome { radiance: color * intensity * exposure.exp2(), shadows }
+            }
+            _ => {
+                // SphereLight's `treatAsPoint` (false by default) allows a point
+                // approximation.
+                let treat_as_point = Attr::new(&ctx, prim, p, "treatAsPoint");
+                let point = flag(treat_as_point.at(self.frame)?.map(|v| (v, treat_as_point)), false)?;
+                let radius = match input("radius")? {
+                    None => 0.5,
+                    Some((v, attr)) => match values::scalar(&v) {
+                        Some(r) if r.is_finite() && r >= 0.0 => r as f32,
+                        Some(r) => return Err(attr.invalid(format!("{r} is not a finite radius >= 0"))),
+                        None => return Err(attr.invalid(format!("expected a number, got {}", values::kind(&v)))),
+                    },
+                };
+                let scale =
+                    (m.x_axis.truncate().length() + m.y_axis.truncate().length() + m.z_axis.truncate().length()) / 3.0;
+                let radius = radius * scale as f32;
+                if radius == 0.0 && !normalize {
+                    warnings.push(format!(
+                        "{p}: a SphereLight of radius 0 has no area and emits no light unless inputs:normalize is on"
+                    ));
+                }
+                Light::sphere(center, radius, color, intensity, exposure).treated_as_point(point)
+            }
+        };
+        self.warnings.extend(warnings);
+        Ok(light.normalized(normalize).with_shadows(shadows))
     }
 }
 

@@ -183,7 +183,6 @@ fn features_topology_normals_and_transforms() {
     let w = &report.warnings;
     let warned = |needle: &str| assert!(w.iter().any(|x| x.contains(needle)), "no warning with {needle:?} in {w:#?}");
     warned("/World/Ball: Sphere prims are not supported");
-    warned("/World/Panel: RectLight prims are not supported");
     warned("/World/Topology: faceVertexCounts: 1 face(s) with fewer than 3 vertices skipped");
 
     // A quad (2) and a pentagon (3); the hole and the 2-vertex face are skipped; the
@@ -226,15 +225,24 @@ fn features_topology_normals_and_transforms() {
 #[test]
 fn features_lights_and_materials() {
     let Loaded { scene, report } = open("features.usda");
-    assert_eq!(report.lights, ["/World/Bulb", "/World/OldSun"]);
-    let Light::Sphere { position, radius, radiance, .. } = scene.lights[0] else { panic!("{:?}", scene.lights) };
+    assert_eq!(report.lights, ["/World/Panel", "/World/Bulb", "/World/OldSun"]);
+    // An unauthored RectLight: the schema's 1 x 1, intensity 1, emitting along -Z.
+    let Light::Rect { center, u, v, radiance, normalize, shadows } = scene.lights[0] else {
+        panic!("{:?}", scene.lights)
+    };
+    assert!(close(center, Vec3::ZERO, 1e-6) && close(u, Vec3::X * 0.5, 1e-6) && close(v, Vec3::Y * 0.5, 1e-6));
+    assert!(close(radiance, Vec3::ONE, 1e-6) && !normalize && shadows);
+    assert_eq!(scene.lights[0].area(), 1.0);
+    let Light::Sphere { position, radius, radiance, .. } = scene.lights[1] else { panic!("{:?}", scene.lights) };
     assert!(close(position, Vec3::new(0.0, 3.0, 0.0), 1e-6));
     assert_eq!(radius, 0.25);
     // intensity 10 * 2^exposure(1) * colour.
     assert!(close(radiance, Vec3::new(20.0, 10.0, 5.0), 1e-5));
     // Un-prefixed `intensity` / `color`, rotated 90 degrees about Y: travels along -X.
-    let Light::Distant { direction, radiance, .. } = scene.lights[1] else { panic!("{:?}", scene.lights) };
+    let Light::Distant { direction, radiance, half_angle, .. } = scene.lights[2] else { panic!("{:?}", scene.lights) };
     assert!(close(direction, Vec3::NEG_X, 1e-6), "{direction}");
+    // inputs:angle unauthored: the schema's 0.53 degrees across.
+    assert!((half_angle - 0.265f32.to_radians()).abs() < 1e-7, "{half_angle}");
     assert!(close(radiance, Vec3::new(1.5, 1.5, 3.0), 1e-6));
 
     // Bound on an ancestor.

@@ -76,3 +76,31 @@ pub fn psnr(a: &Output, b: &Output) -> f64 {
     let mse = se / (a.film.rgba.len() * 3) as f64;
     if mse == 0.0 { f64::INFINITY } else { 10.0 * (1.0 / mse).log10() }
 }
+
+/// A UV sphere of `radius` at `centre` with vertex normals.
+pub fn sphere(centre: Vec3, radius: f32, material: usize) -> Mesh {
+    let (rings, segments) = (24u32, 48u32);
+    let mut points = Vec::new();
+    let mut normals = Vec::new();
+    for r in 0..=rings {
+        let theta = std::f32::consts::PI * r as f32 / rings as f32;
+        for s in 0..segments {
+            let phi = std::f32::consts::TAU * s as f32 / segments as f32;
+            let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin());
+            points.push(centre + n * radius);
+            normals.push(n);
+        }
+    }
+    let mut triangles = Vec::new();
+    for r in 0..rings {
+        for s in 0..segments {
+            let (a, b) = (r * segments + s, r * segments + (s + 1) % segments);
+            let (c, d) = (a + segments, b + segments);
+            triangles.push([a, c, b]);
+            triangles.push([b, c, d]);
+        }
+    }
+    let mut m = mesh(PointSamples::fixed(points), triangles, material);
+    m.normals = Some(PointSamples::fixed(normals));
+    m
+}
