@@ -10,11 +10,12 @@
 //! The material model is the subset of `UsdPreviewSurface` a fur renderer needs:
 //! Lambertian `diffuseColor`, a normalized Blinn-Phong lobe driven by `roughness`
 //! and `specularColor`, `emissiveColor`; hair uses Kajiya-Kay (diffuse and specular
-//! terms from the fibre tangent, Kajiya & Kay 1989). Lights are `UsdLux`
-//! `DistantLight` and `SphereLight`, with USD's `intensity * 2^exposure * color`.
-//! Shadows are the caller's: [`shade_occluded`] asks an [`Occlusion`] (the renderer's
-//! shadow rays) whether the way to each shadow-casting light is blocked; [`shade`]
-//! lights everything a light faces.
+//! terms from the fibre tangent, Kajiya & Kay 1989). Lights are every `UsdLux` type
+//! ([`Light`], conventions in its module), with USD's `intensity * 2^exposure *
+//! color`. Shadows are the caller's: [`shade_sampled`] samples each light with extent
+//! [`LightSampler::count`] times and asks an [`Occlusion`] (the renderer's shadow
+//! rays) whether the way to each sample is blocked; [`shade_occluded`] takes each
+//! light as one direction (hard shadows); [`shade`] lights everything a light faces.
 //!
 //! A `SphereLight` of radius `r` and radiance `L` seen from distance `d` (to its
 //! centre) gives a surface facing it the irradiance `pi L r^2 / d^2`, exactly (the
