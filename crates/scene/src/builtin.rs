@@ -91,7 +91,7 @@ pub fn fur_ball() -> Scene {
                 diffuse: Vec3::new(0.55, 0.33, 0.16),
                 specular: Vec3::splat(0.25),
                 roughness: 0.35,
-                emissive: Vec3::ZERO,
+                ..Material::default()
             },
         ],
         lights: vec![

@@ -40,17 +40,20 @@
 //! assert!((l.x - std::f32::consts::FRAC_1_PI).abs() < 1e-6);
 //! ```
 
+pub mod bsdf;
 mod light;
 
 pub use light::{Incident, Light, blackbody};
 
 use glam::Vec3;
-use std::f32::consts::{FRAC_1_PI, PI};
+use std::f32::consts::FRAC_1_PI;
 
 /// How a surface scatters light.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Model {
-    /// Lambert plus a normalized Blinn-Phong lobe.
+    /// UsdPreviewSurface: Lambert and a GGX lobe of normal-incidence reflectance
+    /// `specular` (none when it is black), under an optional clearcoat
+    /// ([`bsdf::Surface`]).
     #[default]
     Surface,
     /// Kajiya-Kay fibre shading from the tangent.
@@ -66,6 +69,10 @@ pub struct Material {
     /// Perceptual roughness in [0, 1].
     pub roughness: f32,
     pub emissive: Vec3,
+    /// UsdPreviewSurface `clearcoat` (weight of a white GGX layer) and
+    /// `clearcoatRoughness`.
+    pub clearcoat: f32,
+    pub clearcoat_roughness: f32,
 }
 
 impl Default for Material {
@@ -77,6 +84,8 @@ impl Default for Material {
             specular: Vec3::ZERO,
             roughness: 0.5,
             emissive: Vec3::ZERO,
+            clearcoat: 0.0,
+            clearcoat_roughness: 0.01,
         }
     }
 }
@@ -212,14 +221,21 @@ fn reflect(material: &Material, point: &ShadingPoint, incident: &Incident, occlu
             if cos <= 0.0 || !lit(incident) {
                 return Vec3::ZERO;
             }
-            let mut f = material.diffuse * FRAC_1_PI;
-            if material.specular != Vec3::ZERO {
-                let exponent = material.specular_exponent();
-                let h = (wi + point.to_eye).normalize_or_zero();
-                let n_h = n.dot(h).max(0.0);
-                f += material.specular * ((exponent + 8.0) / (8.0 * PI)) * n_h.powf(exponent);
+            if material.specular == Vec3::ZERO && material.clearcoat <= 0.0 {
+                // No specular lobe: Lambert alone.
+                return e * material.diffuse * (FRAC_1_PI * cos);
             }
-            e * f * cos
+            let surface = bsdf::Surface {
+                diffuse: material.diffuse,
+                specular: material.specular,
+                use_specular_workflow: true,
+                metallic: 0.0,
+                roughness: material.roughness,
+                clearcoat: material.clearcoat,
+                clearcoat_roughness: material.clearcoat_roughness,
+                ior: 1.5,
+            };
+            e * surface.brdf(n, point.to_eye, wi) * cos
         }
     }
 }
@@ -227,6 +243,7 @@ fn reflect(material: &Material, point: &ShadingPoint, incident: &Incident, occlu
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f32::consts::PI;
 
     fn point(normal: Vec3) -> ShadingPoint {
         ShadingPoint { position: Vec3::ZERO, normal, tangent: None, to_eye: Vec3::Z }

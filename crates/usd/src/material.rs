@@ -129,13 +129,19 @@ fn read_material(
     let specular_authored = read.is_authored("specularColor")?;
     let mut specular = read.color("specularColor", defaults.specular, warnings)?;
     if !specular_workflow && !specular_authored && read.is_authored("metallic")? {
-        // Metallic workflow: dielectric F0 of 4 %, tinted by the base colour as it
-        // becomes metal.
+        // Metallic workflow: the dielectric's F0 from `ior` (4 % at the fallback 1.5),
+        // tinted by the base colour as it becomes metal. (Without `metallic` or
+        // `specularColor` authored the surface stays Lambertian, as before.)
         let metallic = read.scalar("metallic", 0.0, warnings)?.clamp(0.0, 1.0);
-        specular = Vec3::splat(0.04).lerp(diffuse, metallic);
+        let ior = read.scalar("ior", 1.5, warnings)?;
+        let f0 = streak_shade::bsdf::dielectric_f0(if ior.is_finite() && ior >= 1.0 { ior } else { 1.5 });
+        specular = Vec3::splat(f0).lerp(diffuse, metallic);
         diffuse *= 1.0 - metallic;
     }
-    Ok(Some(Material { model: Model::Surface, diffuse, specular, roughness, emissive }))
+    let clearcoat = read.scalar("clearcoat", defaults.clearcoat, warnings)?.clamp(0.0, 1.0);
+    let clearcoat_roughness =
+        read.scalar("clearcoatRoughness", defaults.clearcoat_roughness, warnings)?.clamp(0.0, 1.0);
+    Ok(Some(Material { model: Model::Surface, diffuse, specular, roughness, emissive, clearcoat, clearcoat_roughness }))
 }
 
 /// The shader behind a Material's surface terminal: the universal `outputs:surface`,
