@@ -146,3 +146,47 @@ fn invalid_options_are_errors_not_panics() {
         assert!(streak_render::render(&s, &o, &|_, _| {}).is_err(), "{o:?}");
     }
 }
+
+#[test]
+fn a_highlight_fixed_in_space_stays_compact_in_regular_mode_and_is_dragged_undersampled() {
+    // A glossy card slides 2 units (about 21 px) under a point light while the
+    // camera looks on: the highlight, where light and eye meet the mirror direction,
+    // stays at x = 0 in space. Regular shading sees it there at every sample's time;
+    // undersampled shading shades the card once, mid-shutter, and every moment of the
+    // card carries that colour along: the highlight is dragged over the motion.
+    let (p, t) = square(Vec3::ZERO, 3.0);
+    let mut card = mesh(PointSamples::fixed(p), t, 0);
+    card.world_from_object = translate_x(-1.0, 1.0);
+    let glossy =
+        Material { diffuse: Vec3::splat(0.02), specular: Vec3::splat(0.9), roughness: 0.12, ..Material::default() };
+    let light =
+        Light::sphere(Vec3::new(0.0, 0.0, 3.0), 0.0, Vec3::ONE, 30.0, 0.0).normalized(true).treated_as_point(true);
+    let s = scene(vec![card], vec![glossy], vec![light]);
+    let mut o = options(64, 64);
+    o.spp = 32;
+    o.time_slices = 32;
+    // The width, in pixels, of the middle 80% of the middle row's light (robust to the
+    // noise of a highlight that few time samples see).
+    let width = |out: &streak_render::Output| {
+        let row: Vec<f32> = (0..64).map(|x| out.film.rgba[32 * 64 + x][1]).collect();
+        let total: f32 = row.iter().sum();
+        let mut sum = 0.0;
+        let (mut lo, mut hi) = (None, None);
+        for (x, v) in row.iter().enumerate() {
+            sum += v;
+            if lo.is_none() && sum >= 0.1 * total {
+                lo = Some(x);
+            }
+            if hi.is_none() && sum >= 0.9 * total {
+                hi = Some(x);
+            }
+        }
+        hi.unwrap_or(63) - lo.unwrap_or(0) + 1
+    };
+    o.shading = ShadingMode::Regular;
+    let regular = width(&run(&s, &o));
+    o.shading = ShadingMode::Undersampled;
+    let undersampled = width(&run(&s, &o));
+    assert!(regular <= 4, "regular: a compact highlight, {regular} px");
+    assert!(undersampled >= regular + 12, "undersampled: dragged over the motion, {undersampled} px vs {regular}");
+}
