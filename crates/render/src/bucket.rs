@@ -641,7 +641,8 @@ fn shade_points(
     keys: &dyn Fn(usize) -> LightKey,
 ) {
     let m = material(prepared, tri.mesh);
-    let lights = &prepared.scene.lights;
+    let lights = prepared.lights_at(moment);
+    let lights = lights.as_ref();
     for (index, (b, o)) in points.iter().zip(out.iter_mut()).enumerate() {
         let point = shading_point(eye, c, *b);
         let (key, sample) = keys(index);

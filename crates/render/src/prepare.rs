@@ -116,6 +116,10 @@ pub(crate) struct Prepared<'s> {
     /// The seed of every random number, and the samples per light with extent.
     pub seed: u32,
     pub light_samples: u32,
+    /// When lights move: every light at each world key, and at the shading moment
+    /// (both empty when none moves: `scene.lights` is right at every moment).
+    light_keys: Vec<Vec<streak_shade::Light>>,
+    shade_lights: Vec<streak_shade::Light>,
 }
 
 impl<'s> Prepared<'s> {
@@ -189,7 +193,22 @@ impl<'s> Prepared<'s> {
             shadows: None,
             seed: options.seed,
             light_samples: options.light_samples,
+            light_keys: Vec::new(),
+            shade_lights: Vec::new(),
         };
+        if !scene.light_motion.is_empty() && motion {
+            let place = |t: f64| {
+                let mut lights = scene.lights.clone();
+                for (index, local, world) in &scene.light_motion {
+                    if let Some(slot) = lights.get_mut(*index) {
+                        *slot = local.transformed(world.eval(t));
+                    }
+                }
+                lights
+            };
+            prepared.light_keys = (0..world_keys).map(|k| place(camera_time(key_time(k, world_keys)))).collect();
+            prepared.shade_lights = place(shade_time);
+        }
         if options.shading == crate::ShadingMode::Undersampled && options.cache == crate::CacheScope::Frame {
             prepared.number_edges();
         }
@@ -354,6 +373,27 @@ impl<'s> Prepared<'s> {
         let j = (x as usize).min(frames.len() - 2);
         (&frames[j], &frames[j + 1], x - j as f32)
     }
+    /// The lights at shutter fraction `u` (between the world keys, as the geometry
+    /// that shading sees), or at the undersampled shading moment.
+    pub fn lights_at(&self, moment: crate::shadow::Moment) -> std::borrow::Cow<'_, [streak_shade::Light]> {
+        use std::borrow::Cow;
+        match moment {
+            _ if self.light_keys.is_empty() => Cow::Borrowed(&self.scene.lights),
+            crate::shadow::Moment::Shade => Cow::Borrowed(&self.shade_lights),
+            crate::shadow::Moment::Time(u) => {
+                let segments = (self.light_keys.len() - 1) as f32;
+                if segments == 0.0 {
+                    return Cow::Borrowed(&self.light_keys[0]);
+                }
+                let x = (u.clamp(0.0, 1.0) * segments).min(segments);
+                let j = (x as usize).min(self.light_keys.len() - 2);
+                let f = x - j as f32;
+                let (a, b) = (&self.light_keys[j], &self.light_keys[j + 1]);
+                Cow::Owned(a.iter().zip(b).map(|(a, b)| a.lerp(b, f)).collect())
+            }
+        }
+    }
+
     /// Raster position and depth of vertex `v` of `mesh` at slice `k`, exactly.
     #[inline]
     fn exact_position(&self, mesh: usize, v: u32, k: u32) -> Option<Vec3> {

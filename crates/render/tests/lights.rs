@@ -178,3 +178,41 @@ fn a_sphere_lights_penumbra_is_as_wide_as_the_geometry_says() {
     // Fully lit and fully dark beyond it.
     assert!(ratio[w as usize - 4] > 0.97 && ratio[3] < 0.03, "{} {}", ratio[w as usize - 4], ratio[3]);
 }
+
+#[test]
+fn lights_move_with_their_transforms_and_shade_where_they_are_at_the_shading_moment() {
+    // A point light sweeps from x = -3 to x = 3 over a still plane during the
+    // shutter. Regular shading lights each sample from where the light is at its
+    // time: over the shutter, the left and the right of the plane get the same light.
+    // Undersampled shading lights the plane from where the light is at the shading
+    // moment: from the left at shutter open, from the right at close.
+    let (p, t) = square(Vec3::ZERO, 4.0);
+    let local = Light::sphere(Vec3::ZERO, 0.0, Vec3::ONE, 20.0, 0.0).normalized(true).treated_as_point(true);
+    let mut s = scene(vec![mesh(PointSamples::fixed(p), t, 0)], vec![lambert(0.8)], vec![local]);
+    let path = streak_scene::AnimatedTransform::identity().then_local(vec![streak_trajectory::AnimatedOp {
+        samples: vec![
+            (-0.5, streak_trajectory::XformOp::Translate(Vec3::new(-3.0, 0.0, 1.0))),
+            (0.5, streak_trajectory::XformOp::Translate(Vec3::new(3.0, 0.0, 1.0))),
+        ],
+        inverse: false,
+    }]);
+    s.lights[0] = local.transformed(path.eval(0.0));
+    s.light_motion = vec![(0, local, path)];
+    let (left, right) = (8, 55);
+    let sides = |o: &RenderOptions| {
+        let out = run(&s, o);
+        (luminance(&out, left, 32), luminance(&out, right, 32))
+    };
+    let (l, r) = sides(&RenderOptions { shading: ShadingMode::Regular, ..options(64, 64) });
+    assert!((l / r - 1.0).abs() < 0.05, "regular: {l} vs {r}");
+    for (shade_time, brighter_left) in
+        [(streak_render::ShadeTime::Open, true), (streak_render::ShadeTime::Close, false)]
+    {
+        let (l, r) = sides(&RenderOptions { shade_time, ..options(64, 64) });
+        let (near, far) = if brighter_left { (l, r) } else { (r, l) };
+        assert!(near > 5.0 * far, "{shade_time:?}: {l} vs {r}");
+    }
+    // Without motion blur the light stays where it is at the frame.
+    let (l, r) = sides(&RenderOptions { motion: false, shade_time: streak_render::ShadeTime::Open, ..options(64, 64) });
+    assert!((l / r - 1.0).abs() < 0.05, "no motion: {l} vs {r}");
+}

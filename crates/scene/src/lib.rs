@@ -308,6 +308,10 @@ pub struct Scene {
     pub meshes: Vec<Mesh>,
     pub materials: Vec<Material>,
     pub lights: Vec<Light>,
+    /// Lights that move during the shutter: `(index into lights, the light in its own
+    /// space, its world transform)`. The renderer places them at each moment it
+    /// shades; `lights` holds them at the frame.
+    pub light_motion: Vec<(usize, Light, AnimatedTransform)>,
     pub camera: Option<Camera>,
     /// The frame to render, as a time code.
     pub frame: f64,
@@ -330,6 +334,7 @@ impl Default for Scene {
             meshes: Vec::new(),
             materials: vec![Material::default()],
             lights: Vec::new(),
+            light_motion: Vec::new(),
             camera: None,
             frame: 0.0,
             time_codes_per_second: 24.0,

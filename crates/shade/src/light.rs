@@ -190,6 +190,73 @@ impl Light {
         if area > 0.0 { radiance / area } else { Vec3::ZERO }
     }
 
+    /// The light moved by the affine `m` (positions and axes transformed; a sphere's
+    /// radius scaled by the mean of the axes' scales; directions renormalized).
+    #[must_use]
+    pub fn transformed(&self, m: glam::Mat4) -> Self {
+        let p = |v: Vec3| m.transform_point3(v);
+        let a = |v: Vec3| m.transform_vector3(v);
+        match *self {
+            Self::Distant { direction, radiance, half_angle, shadows } => {
+                Self::Distant { direction: a(direction).normalize_or(direction), radiance, half_angle, shadows }
+            }
+            Self::Sphere { position, radius, radiance, normalize, point, shadows } => {
+                let scale = (a(Vec3::X).length() + a(Vec3::Y).length() + a(Vec3::Z).length()) / 3.0;
+                Self::Sphere { position: p(position), radius: radius * scale, radiance, normalize, point, shadows }
+            }
+            Self::Rect { center, u, v, radiance, normalize, shadows } => {
+                Self::Rect { center: p(center), u: a(u), v: a(v), radiance, normalize, shadows }
+            }
+            Self::Disk { center, u, v, radiance, normalize, shadows } => {
+                Self::Disk { center: p(center), u: a(u), v: a(v), radiance, normalize, shadows }
+            }
+            Self::Cylinder { center, axis, u, v, radiance, normalize, shadows } => {
+                Self::Cylinder { center: p(center), axis: a(axis), u: a(u), v: a(v), radiance, normalize, shadows }
+            }
+            Self::Dome { .. } => *self,
+        }
+    }
+
+    /// The light `f` of the way from `self` to `other` (the same light at two
+    /// moments: positions, axes and sizes interpolated, directions renormalized); a
+    /// light of another kind is not interpolated (`self` when `f < 0.5`, else `other`).
+    #[must_use]
+    pub fn lerp(&self, other: &Self, f: f32) -> Self {
+        let l = |a: Vec3, b: Vec3| a.lerp(b, f);
+        let s = |a: f32, b: f32| a + (b - a) * f;
+        match (*self, *other) {
+            (Self::Distant { direction: d0, .. }, Self::Distant { direction: d1, radiance, half_angle, shadows }) => {
+                Self::Distant { direction: l(d0, d1).normalize_or(d1), radiance, half_angle, shadows }
+            }
+            (
+                Self::Sphere { position: p0, radius: r0, .. },
+                Self::Sphere { position, radius, radiance, normalize, point, shadows },
+            ) => Self::Sphere { position: l(p0, position), radius: s(r0, radius), radiance, normalize, point, shadows },
+            (
+                Self::Rect { center: c0, u: u0, v: v0, .. },
+                Self::Rect { center, u, v, radiance, normalize, shadows },
+            ) => Self::Rect { center: l(c0, center), u: l(u0, u), v: l(v0, v), radiance, normalize, shadows },
+            (
+                Self::Disk { center: c0, u: u0, v: v0, .. },
+                Self::Disk { center, u, v, radiance, normalize, shadows },
+            ) => Self::Disk { center: l(c0, center), u: l(u0, u), v: l(v0, v), radiance, normalize, shadows },
+            (
+                Self::Cylinder { center: c0, axis: a0, u: u0, v: v0, .. },
+                Self::Cylinder { center, axis, u, v, radiance, normalize, shadows },
+            ) => Self::Cylinder {
+                center: l(c0, center),
+                axis: l(a0, axis),
+                u: l(u0, u),
+                v: l(v0, v),
+                radiance,
+                normalize,
+                shadows,
+            },
+            _ if f < 0.5 => *self,
+            _ => *other,
+        }
+    }
+
     /// The light as arriving from one direction with its whole irradiance (its centre,
     /// for lights with extent), or `None` when `p` is inside it or behind an emitting
     /// face. Exact for distant lights and points, and for a sphere seen by a surface

@@ -142,6 +142,7 @@ impl Reader<'_> {
         let mut curves = Vec::new();
         let mut cameras: Vec<sdf::Path> = Vec::new();
         let mut lights = Vec::new();
+        let mut light_motion = Vec::new();
         let mut light_paths = Vec::new();
         let mut settings: Vec<sdf::Path> = Vec::new();
 
@@ -174,7 +175,17 @@ impl Reader<'_> {
                 }
                 "DistantLight" | "SphereLight" | "RectLight" | "DiskLight" | "CylinderLight" | "DomeLight"
                 | "DomeLight_1" => {
-                    lights.push(self.light(&prim, path, &type_name)?);
+                    let light = self.light(&prim, path, &type_name)?;
+                    // A light whose transform is animated moves during the shutter: keep
+                    // it in its own space with its transform, for the renderer to place.
+                    let world = self.world_of(path)?;
+                    if world.is_animated() {
+                        let m = world.eval(self.frame);
+                        if m.determinant().abs() > 1e-12 {
+                            light_motion.push((lights.len(), light.transformed(m.inverse()), world.clone()));
+                        }
+                    }
+                    lights.push(light);
                     light_paths.push(p.to_owned());
                 }
                 t if UNSUPPORTED.contains(&t) => {
@@ -240,6 +251,7 @@ impl Reader<'_> {
             meshes,
             materials: Vec::new(),
             lights,
+            light_motion,
             camera,
             frame: self.frame,
             time_codes_per_second: self.tcps,

@@ -223,3 +223,49 @@ def SphereLight "Dark"
     let e = load(&dir.stage("negative.usda", "", &body), &LoadOptions::default()).expect_err("negative radius");
     assert!(e.to_string().contains("negative.usda: /Bad: inputs:radius: -1 is not a finite radius >= 0"), "{e}");
 }
+
+#[test]
+fn every_usdlux_light_is_read_and_animated_ones_move() {
+    let dir = TempDir::new("lights");
+    let path = dir.stage(
+        "lights.usda",
+        "",
+        r#"def RectLight "Rect" { float inputs:width = 2
+    float inputs:height = 0.5
+    bool inputs:normalize = 1
+    double3 xformOp:translate = (0, 4, 0)
+    uniform token[] xformOpOrder = ["xformOp:translate"] }
+def DiskLight "Disk" { float inputs:radius = 0.25 }
+def CylinderLight "Tube" { float inputs:length = 3
+    float inputs:radius = 0.1 }
+def DomeLight "Sky" { color3f inputs:color = (0.2, 0.3, 0.4)
+    float inputs:intensity = 2 }
+def DistantLight "Sun" { float inputs:angle = 4
+    bool inputs:enableColorTemperature = 1
+    float inputs:colorTemperature = 3000 }
+def SphereLight "Moving" {
+    float inputs:radius = 0.5
+    double3 xformOp:translate.timeSamples = { 0: (-1, 0, 0), 2: (1, 0, 0) }
+    uniform token[] xformOpOrder = ["xformOp:translate"] }"#,
+    );
+    let Loaded { scene, report } = open(&path);
+    assert_eq!(report.lights, ["/Rect", "/Disk", "/Tube", "/Sky", "/Sun", "/Moving"], "{:?}", report.warnings);
+    let Light::Rect { center, u, v, normalize, .. } = scene.lights[0] else { panic!("{:?}", scene.lights[0]) };
+    assert!(center == Vec3::new(0.0, 4.0, 0.0) && u == Vec3::X && v == Vec3::Y * 0.25 && normalize);
+    let Light::Disk { u, .. } = scene.lights[1] else { panic!("{:?}", scene.lights[1]) };
+    assert_eq!(u, Vec3::X * 0.25);
+    let Light::Cylinder { axis, u, .. } = scene.lights[2] else { panic!("{:?}", scene.lights[2]) };
+    assert!(axis == Vec3::X * 1.5 && u == Vec3::Y * 0.1);
+    let Light::Dome { radiance, .. } = scene.lights[3] else { panic!("{:?}", scene.lights[3]) };
+    assert!((radiance - Vec3::new(0.4, 0.6, 0.8)).abs().max_element() < 1e-6);
+    let Light::Distant { radiance, half_angle, .. } = scene.lights[4] else { panic!("{:?}", scene.lights[4]) };
+    assert!((half_angle - 2f32.to_radians()).abs() < 1e-6);
+    assert!(radiance.x > radiance.y && radiance.y > radiance.z, "3000 K is warm: {radiance}");
+    // Only the animated light moves; at the frame it is where its samples put it.
+    assert_eq!(scene.light_motion.len(), 1);
+    let (index, local, world) = &scene.light_motion[0];
+    assert_eq!(*index, 5);
+    assert_eq!(local.transformed(world.eval(1.0)), scene.lights[5]);
+    let Light::Sphere { position, .. } = local.transformed(world.eval(1.5)) else { panic!() };
+    assert!((position - Vec3::new(0.5, 0.0, 0.0)).length() < 1e-5, "{position}");
+}
