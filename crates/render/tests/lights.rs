@@ -72,7 +72,7 @@ fn a_white_dome_over_a_white_lambert_sphere_renders_its_albedo() {
     // A uniform dome of radiance 1 gives every surface the irradiance pi; a Lambert
     // surface reflects albedo / pi of it: exactly its albedo, whatever its normal.
     let ball = sphere(Vec3::ZERO, 2.0, 0);
-    let dome = Light::Dome { radiance: Vec3::ONE, shadows: false };
+    let dome = Light::dome(Vec3::ONE, 1.0, 0.0).with_shadows(false);
     let s = scene(vec![ball], vec![lambert(0.6)], vec![dome]);
     for shading in [ShadingMode::Regular, ShadingMode::Undersampled] {
         let out = run(&s, &RenderOptions { shading, ..options(48, 48) });
@@ -149,7 +149,7 @@ fn a_sphere_lights_penumbra_is_as_wide_as_the_geometry_says() {
         }
         s
     };
-    let lit = framed(scene(vec![wall()], vec![lambert(0.8)], vec![bulb]));
+    let lit = framed(scene(vec![wall()], vec![lambert(0.8)], vec![bulb.clone()]));
     let shadowed = framed(scene(
         vec![wall(), mesh(PointSamples::fixed(occluder), vec![[0, 1, 2], [0, 2, 3]], 0)],
         vec![lambert(0.8)],
@@ -188,7 +188,7 @@ fn lights_move_with_their_transforms_and_shade_where_they_are_at_the_shading_mom
     // moment: from the left at shutter open, from the right at close.
     let (p, t) = square(Vec3::ZERO, 4.0);
     let local = Light::sphere(Vec3::ZERO, 0.0, Vec3::ONE, 20.0, 0.0).normalized(true).treated_as_point(true);
-    let mut s = scene(vec![mesh(PointSamples::fixed(p), t, 0)], vec![lambert(0.8)], vec![local]);
+    let mut s = scene(vec![mesh(PointSamples::fixed(p), t, 0)], vec![lambert(0.8)], vec![local.clone()]);
     let path = streak_scene::AnimatedTransform::identity().then_local(vec![streak_trajectory::AnimatedOp {
         samples: vec![
             (-0.5, streak_trajectory::XformOp::Translate(Vec3::new(-3.0, 0.0, 1.0))),
@@ -215,4 +215,28 @@ fn lights_move_with_their_transforms_and_shade_where_they_are_at_the_shading_mom
     // Without motion blur the light stays where it is at the frame.
     let (l, r) = sides(&RenderOptions { motion: false, shade_time: streak_render::ShadeTime::Open, ..options(64, 64) });
     assert!((l / r - 1.0).abs() < 0.05, "no motion: {l} vs {r}");
+}
+
+#[test]
+fn a_sky_over_black_ground_lights_a_sphere_from_above() {
+    // A lat-long map white above the horizon, black below: a Lambert sphere's top
+    // (normal +Y) sees the whole sky, irradiance pi, and reflects its albedo; its
+    // side (normal horizontal) half of it; its bottom nothing. Importance sampling
+    // of the map and its orientation (+Y up, OpenEXR's layout) decide all three.
+    let (w, h) = (64u32, 32u32);
+    let texels = (0..w * h).map(|i| if i / w < h / 2 { Vec3::ONE } else { Vec3::ZERO }).collect();
+    let image = streak_shade::texture::Image::new(w, h, texels).expect("an image");
+    let sky = Light::dome(Vec3::ONE, 1.0, 0.0)
+        .with_map(std::sync::Arc::new(streak_shade::texture::Environment::new(image)))
+        .with_shadows(false);
+    let s = scene(vec![sphere(Vec3::ZERO, 2.0, 0)], vec![lambert(0.5)], vec![sky]);
+    let out = run(&s, &RenderOptions { light_samples: 16, shading: ShadingMode::Regular, ..options(64, 64) });
+    // The camera at +Z sees the sphere's radius 2 as 64 * 2 / 5.987 = 21.4 px: the
+    // top edge at row 32 - 21, the side at column 32 + 21.
+    let (top, side, bottom) = (luminance(&out, 32, 13), luminance(&out, 50, 32), luminance(&out, 32, 51));
+    let facing = luminance(&out, 32, 32);
+    assert!((top / 0.5 - 1.0).abs() < 0.12, "top {top}");
+    assert!((facing / 0.25 - 1.0).abs() < 0.05, "facing the camera, normal horizontal: {facing}");
+    assert!((side / 0.25 - 1.0).abs() < 0.12, "side {side}");
+    assert!(bottom < 0.06, "bottom {bottom}");
 }

@@ -42,6 +42,7 @@
 
 pub mod bsdf;
 mod light;
+pub mod texture;
 
 pub use light::{Incident, Light, blackbody};
 
@@ -269,7 +270,7 @@ mod tests {
     fn specular_peaks_at_mirror_direction() {
         let m = Material { diffuse: Vec3::ZERO, specular: Vec3::ONE, roughness: 0.2, ..Material::default() };
         let l = Light::distant(Vec3::NEG_Z, Vec3::ONE, 1.0, 0.0);
-        let head_on = shade(&m, &[l], &point(Vec3::Z)).x;
+        let head_on = shade(&m, std::slice::from_ref(&l), &point(Vec3::Z)).x;
         let tilted = shade(&m, &[l], &point(Vec3::new(0.0, 0.3, 1.0).normalize())).x;
         assert!(head_on > 10.0 * tilted, "{head_on} vs {tilted}");
     }
@@ -296,9 +297,9 @@ mod tests {
         let far = Light::distant(Vec3::NEG_Z, Vec3::ONE, 1.0, 0.0);
         let near = Light::sphere(Vec3::new(0.0, 0.0, 1.0), 0.05, Vec3::ONE, 10.0, 0.0);
         let p = point(Vec3::Z);
-        assert_eq!(shade_occluded(&m, &[far], &p, &Blocked), Vec3::splat(0.25));
-        assert_eq!(shade_occluded(&m, &[far.with_shadows(false)], &p, &Blocked), shade(&m, &[far], &p));
-        assert_eq!(shade_occluded(&m, &[near], &p, &Blocked), shade(&m, &[near], &p));
+        assert_eq!(shade_occluded(&m, std::slice::from_ref(&far), &p, &Blocked), Vec3::splat(0.25));
+        assert_eq!(shade_occluded(&m, &[far.clone().with_shadows(false)], &p, &Blocked), shade(&m, &[far], &p));
+        assert_eq!(shade_occluded(&m, std::slice::from_ref(&near), &p, &Blocked), shade(&m, &[near], &p));
     }
 
     #[test]
@@ -343,7 +344,7 @@ mod tests {
         let l = Light::distant(Vec3::NEG_Z, Vec3::ONE, 1.0, 0.0);
         let mut p = point(Vec3::Z);
         p.tangent = Some(Vec3::X);
-        let across = shade(&m, &[l], &p).x;
+        let across = shade(&m, std::slice::from_ref(&l), &p).x;
         p.tangent = Some(Vec3::new(0.0, 0.6, 0.8));
         let along = shade(&m, &[l], &p).x;
         assert!(across > along && along > 0.0);

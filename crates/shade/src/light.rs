@@ -23,11 +23,13 @@
 //! over stratified samples is the light's irradiance, occlusion included. Lights
 //! without extent (a distant light of angle 0, a point) need one sample.
 
+use crate::texture::Environment;
 use glam::Vec3;
 use std::f32::consts::{PI, TAU};
+use std::sync::Arc;
 
 /// A light source, in world space.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Light {
     /// Light arriving from infinitely far away, travelling along `direction`, from a
     /// cone of `half_angle` radians (0: parallel rays). `radiance` is the irradiance
@@ -49,9 +51,10 @@ pub enum Light {
     /// `[-1, 1]`, emitting outwards: UsdLux `CylinderLight` (`axis`: half the length
     /// along the light's X; `u`, `v`: the radius along its Y and Z).
     Cylinder { center: Vec3, axis: Vec3, u: Vec3, v: Vec3, radiance: Vec3, normalize: bool, shadows: bool },
-    /// Constant radiance from every direction, infinitely far away: UsdLux
-    /// `DomeLight` without a texture.
-    Dome { radiance: Vec3, shadows: bool },
+    /// Radiance from every direction, infinitely far away: UsdLux `DomeLight`,
+    /// `radiance` times the lat-long `map` seen in the dome's own space (`rotation`
+    /// takes it to world space), or constant without a map.
+    Dome { radiance: Vec3, map: Option<Arc<Environment>>, rotation: glam::Mat3, shadows: bool },
 }
 
 /// Light arriving at a point.
@@ -91,6 +94,26 @@ impl Light {
             point: false,
             shadows: true,
         }
+    }
+
+    /// A constant `DomeLight` of radiance `color * intensity * 2^exposure`.
+    #[must_use]
+    pub fn dome(color: Vec3, intensity: f32, exposure: f32) -> Self {
+        Self::Dome {
+            radiance: color * intensity * exposure.exp2(),
+            map: None,
+            rotation: glam::Mat3::IDENTITY,
+            shadows: true,
+        }
+    }
+
+    /// The same dome light with a lat-long `map` (other lights are unchanged).
+    #[must_use]
+    pub fn with_map(mut self, environment: Arc<Environment>) -> Self {
+        if let Self::Dome { map, .. } = &mut self {
+            *map = Some(environment);
+        }
+        self
     }
 
     /// The same distant light, its directions spread over a cone of angular diameter
@@ -156,7 +179,7 @@ impl Light {
     /// Whether one sample is exact: parallel rays or a point.
     #[must_use]
     pub fn is_delta(&self) -> bool {
-        match *self {
+        match self.clone() {
             Self::Distant { half_angle, .. } => half_angle <= 0.0,
             Self::Sphere { radius, point, .. } => point || radius <= 0.0,
             Self::Rect { .. } | Self::Disk { .. } | Self::Cylinder { .. } | Self::Dome { .. } => false,
@@ -167,7 +190,7 @@ impl Light {
     /// dome lights).
     #[must_use]
     pub fn area(&self) -> f32 {
-        match *self {
+        match self.clone() {
             Self::Distant { .. } | Self::Dome { .. } => 0.0,
             Self::Sphere { radius, .. } => 4.0 * PI * radius * radius,
             Self::Rect { u, v, .. } => 4.0 * u.cross(v).length(),
@@ -196,7 +219,7 @@ impl Light {
     pub fn transformed(&self, m: glam::Mat4) -> Self {
         let p = |v: Vec3| m.transform_point3(v);
         let a = |v: Vec3| m.transform_vector3(v);
-        match *self {
+        match self.clone() {
             Self::Distant { direction, radiance, half_angle, shadows } => {
                 Self::Distant { direction: a(direction).normalize_or(direction), radiance, half_angle, shadows }
             }
@@ -213,7 +236,9 @@ impl Light {
             Self::Cylinder { center, axis, u, v, radiance, normalize, shadows } => {
                 Self::Cylinder { center: p(center), axis: a(axis), u: a(u), v: a(v), radiance, normalize, shadows }
             }
-            Self::Dome { .. } => *self,
+            Self::Dome { radiance, map, rotation, shadows } => {
+                Self::Dome { radiance, map, rotation: rotation_of(m) * rotation, shadows }
+            }
         }
     }
 
@@ -224,7 +249,7 @@ impl Light {
     pub fn lerp(&self, other: &Self, f: f32) -> Self {
         let l = |a: Vec3, b: Vec3| a.lerp(b, f);
         let s = |a: f32, b: f32| a + (b - a) * f;
-        match (*self, *other) {
+        match (self.clone(), other.clone()) {
             (Self::Distant { direction: d0, .. }, Self::Distant { direction: d1, radiance, half_angle, shadows }) => {
                 Self::Distant { direction: l(d0, d1).normalize_or(d1), radiance, half_angle, shadows }
             }
@@ -252,8 +277,8 @@ impl Light {
                 normalize,
                 shadows,
             },
-            _ if f < 0.5 => *self,
-            _ => *other,
+            _ if f < 0.5 => self.clone(),
+            _ => other.clone(),
         }
     }
 
@@ -263,7 +288,7 @@ impl Light {
     /// facing it; [`Light::sample`] is the unbiased estimate for the others.
     #[must_use]
     pub fn incident(&self, p: Vec3) -> Option<Incident> {
-        match *self {
+        match self.clone() {
             Self::Distant { direction, radiance, shadows, .. } => {
                 Some(Incident { direction: -direction, irradiance: radiance, distance: f32::INFINITY, shadows })
             }
@@ -303,10 +328,16 @@ impl Light {
                 let intensity = radiance * (self.area() / PI);
                 Some(Incident { direction: d / dist, irradiance: intensity / dist2, distance: dist, shadows })
             }
-            Self::Dome { radiance, shadows } => {
+            Self::Dome { radiance, map, rotation, shadows } => {
                 // A facing surface under a uniform dome receives pi L from its
-                // hemisphere; straight up stands in for it.
-                Some(Incident { direction: Vec3::Y, irradiance: radiance * PI, distance: f32::INFINITY, shadows })
+                // hemisphere; straight up stands in for it (a map by its mean).
+                let mean = map.map_or(Vec3::ONE, |m| m.mean());
+                Some(Incident {
+                    direction: rotation * Vec3::Y,
+                    irradiance: radiance * mean * PI,
+                    distance: f32::INFINITY,
+                    shadows,
+                })
             }
         }
     }
@@ -320,7 +351,7 @@ impl Light {
         if self.is_delta() {
             return self.incident(p);
         }
-        match *self {
+        match self.clone() {
             Self::Distant { direction, radiance, half_angle, shadows } => {
                 // Uniform in the cone: the irradiance is spread over its directions.
                 let w = cone(-direction, half_angle.cos(), u);
@@ -361,7 +392,17 @@ impl Light {
                     .normalize_or_zero();
                 area_sample(p, q, n, self.area(), self.surface_radiance(radiance, normalize), shadows)
             }
-            Self::Dome { radiance, shadows } => match normal {
+            Self::Dome { radiance, map: Some(map), rotation, shadows } => {
+                // The map's own importance: radiance over the density of the direction.
+                let (d, texel, pdf) = map.sample(u);
+                (pdf > 0.0).then(|| Incident {
+                    direction: (rotation * d).normalize_or(d),
+                    irradiance: radiance * texel / pdf,
+                    distance: f32::INFINITY,
+                    shadows,
+                })
+            }
+            Self::Dome { radiance, map: None, shadows, .. } => match normal {
                 Some(n) => {
                     // Cosine-weighted: pdf cos / pi, so the estimate is pi L / cos.
                     let w = cosine_hemisphere(n, u);
@@ -380,6 +421,14 @@ impl Light {
             },
         }
     }
+}
+
+/// The rotation part of an affine `m` (its axes normalized; a mirror kept).
+fn rotation_of(m: glam::Mat4) -> glam::Mat3 {
+    let r = glam::Mat3::from_mat4(m);
+    let (x, y) = (r.x_axis.normalize_or(Vec3::X), r.y_axis.normalize_or(Vec3::Y));
+    let z = r.z_axis.normalize_or(Vec3::Z);
+    glam::Mat3::from_cols(x, y, z)
 }
 
 /// A point `q` with normal `n` of an emitter of `area` sampled uniformly, seen from
@@ -527,14 +576,14 @@ mod tests {
             normalize: false,
             shadows: true,
         };
-        for (light, area) in [(rect, 0.02), (disk, PI * 0.01)] {
+        for (light, area) in [(rect.clone(), 0.02), (disk.clone(), PI * 0.01)] {
             assert!((light.area() - area).abs() < 1e-6);
             let e = sampled_irradiance(&light, Vec3::Z);
             assert!((e / (5.0 * area / 100.0) - 1.0).abs() < 1e-3, "{light:?}: {e}");
             // One-sided: from behind, nothing.
             assert!(light.sample(Vec3::new(0.0, 0.0, 20.0), None, [0.3, 0.6]).is_none());
             // Normalized, the power does not depend on the size.
-            let big = match light {
+            let big = match light.clone() {
                 Light::Rect { center, u, v, radiance, normalize, shadows } => {
                     Light::Rect { center, u: u * 2.0, v: v * 2.0, radiance, normalize, shadows }
                 }
@@ -570,7 +619,7 @@ mod tests {
 
     #[test]
     fn a_white_dome_gives_pi_times_its_radiance_and_a_distant_angle_keeps_the_irradiance() {
-        let dome = Light::Dome { radiance: Vec3::splat(0.7), shadows: true };
+        let dome = Light::dome(Vec3::splat(0.7), 1.0, 0.0);
         let e = sampled_irradiance(&dome, Vec3::new(0.3, 0.4, 0.866).normalize());
         assert!((e / (PI * 0.7) - 1.0).abs() < 1e-3, "{e}");
         let hair: f32 = grid(64)

@@ -141,6 +141,7 @@ mod crate_check;
 mod error;
 mod material;
 mod reader;
+mod texture;
 mod values;
 mod xform;
 

@@ -8,6 +8,8 @@ use glam::{DVec3, Vec3};
 use openusd::sdf::{self, Value};
 use openusd::usd::{Prim, PrimPredicate, Stage};
 use std::collections::HashMap;
+use std::path::Path;
+use std::sync::Arc;
 use streak_scene::{
     Camera, ConformPolicy, Curves, Light, Mesh, PointSamples, ProjectionMode, Scene, SceneError, vertex_normals,
 };
@@ -859,10 +861,34 @@ impl Reader<'_> {
                 }
             }
             "DomeLight" | "DomeLight_1" => {
-                if input("texture:file")?.is_some() {
-                    warnings.push(format!("{p}: DomeLight texture:file is not supported yet; using inputs:color"));
+                let mut dome = Light::dome(color, intensity, exposure).transformed(m.as_mat4());
+                if let Some((v, attr)) = input("texture:file")? {
+                    let (authored, resolved) = match &v {
+                        Value::AssetPath(a) => (a.as_str().to_owned(), a.resolved_path().map(str::to_owned)),
+                        other => (values::token(other).unwrap_or_default().to_owned(), None),
+                    };
+                    let format = input("texture:format")?.and_then(|(v, _)| values::token(&v).map(str::to_owned));
+                    if !matches!(format.as_deref(), None | Some("automatic" | "latlong")) {
+                        warnings.push(format!(
+                            "{p}: texture:format {} is not supported (latlong is); using inputs:color",
+                            format.unwrap_or_default()
+                        ));
+                    } else if !authored.is_empty() {
+                        let file = crate::texture::resolve(Path::new(&ctx.file), &authored, resolved.as_deref());
+                        match crate::texture::load(&file) {
+                            Ok(image) => {
+                                let env = Arc::new(streak_shade::texture::Environment::new(image));
+                                dome = dome.with_map(env);
+                            }
+                            Err(e) => warnings.push(format!(
+                                "{p}: {}: cannot read {} ({e}); using inputs:color",
+                                attr.name,
+                                file.display()
+                            )),
+                        }
+                    }
                 }
-                Light::Dome { radiance: color * intensity * exposure.exp2(), shadows }
+                dome
             }
             _ => {
                 // SphereLight's `treatAsPoint` (false by default) allows a point

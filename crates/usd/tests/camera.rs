@@ -269,3 +269,27 @@ def SphereLight "Moving" {
     let Light::Sphere { position, .. } = local.transformed(world.eval(1.5)) else { panic!() };
     assert!((position - Vec3::new(0.5, 0.0, 0.0)).length() < 1e-5, "{position}");
 }
+
+#[test]
+fn a_dome_lights_latlong_texture_is_read_with_its_pole_up() {
+    let dir = TempDir::new("dome");
+    // 16 x 8, OpenEXR's lat-long: the top half (the sky, +Y) white, the ground black.
+    let (w, h) = (16u32, 8u32);
+    let pixels: Vec<u8> = (0..w * h).flat_map(|i| if i / w < h / 2 { [255u8; 3] } else { [0u8; 3] }).collect();
+    image::save_buffer(dir.0.join("sky.png"), &pixels, w, h, image::ColorType::Rgb8).expect("write the map");
+    let path = dir.stage(
+        "dome.usda",
+        "",
+        r#"def DomeLight "Sky" { asset inputs:texture:file = @sky.png@
+    float inputs:intensity = 2 }
+def DomeLight "Lost" { asset inputs:texture:file = @nothere.exr@ }"#,
+    );
+    let Loaded { scene, report } = open(&path);
+    let Light::Dome { radiance, map: Some(map), .. } = &scene.lights[0] else { panic!("{:?}", scene.lights[0]) };
+    assert_eq!(*radiance, Vec3::splat(2.0));
+    assert_eq!(map.eval(Vec3::Y), Vec3::ONE);
+    assert_eq!(map.eval(Vec3::NEG_Y), Vec3::ZERO);
+    // A missing map: one warning naming it, and the constant colour.
+    assert!(matches!(&scene.lights[1], Light::Dome { map: None, .. }));
+    assert!(report.warnings.iter().any(|w| w.contains("/Lost") && w.contains("nothere.exr")), "{:?}", report.warnings);
+}
