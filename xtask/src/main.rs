@@ -10,7 +10,8 @@
 //!   too large to commit, for benchmarks, reports and by-hand renders (see [`ON_DEMAND`]):
 //!   `fur_large` (150k hairs; `--large` is short for it) and `fur_ball_20k` (20k
 //!   catmullRom hairs of 6 CVs on a ball that translates and turns 30 degrees in the
-//!   shutter, two shadowing lights, 480x360: the measured kind of issue 8). `cargo xtask
+//!   shutter, two shadowing lights, 480x360: the measured kind of issue 8), and
+//!   `fur_ball_lit` (the same lit as in production: soft key, fill, rect rim). `cargo xtask
 //!   report` generates the ones it is asked for when they are missing;
 //! - `--check` regenerates into a temporary folder and fails when any committed
 //!   fixture differs, is missing, or is left over (a staleness check for CI).
@@ -52,12 +53,17 @@ const USD_CORE: &str = "usd-core==26.11";
 
 /// Fixtures written into `target/fixtures/NAME.usdc` on demand only (too large to
 /// commit), with what they are; `fixtures/generate.py` knows the same names.
-pub(crate) const ON_DEMAND: [(&str, &str); 2] = [
+pub(crate) const ON_DEMAND: [(&str, &str); 3] = [
     ("fur_large", "150k linear hairs of 5 points on a ball, 320x240"),
     (
         "fur_ball_20k",
         "20k catmullRom hairs of 6 CVs on a ball translating and turning 30 degrees in the shutter, \
          a DistantLight and a SphereLight (both shadowing), 480x360",
+    ),
+    (
+        "fur_ball_lit",
+        "fur_ball_20k lit as in production: a soft key (DistantLight 3 degrees across), a SphereLight fill \
+         and a RectLight rim, all shadowing",
     ),
 ];
 
