@@ -220,3 +220,194 @@ mod tests {
         assert!(bright > (n * n) as usize / 2, "{bright} of {} samples in the bright texel", n * n);
     }
 }
+
+/// What a texture lookup outside `[0, 1]` finds (UsdUVTexture `wrapS` / `wrapT`;
+/// `useMetadata` with no metadata in the file is `Black`, as the spec says).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Wrap {
+    #[default]
+    Black,
+    Clamp,
+    Repeat,
+    Mirror,
+}
+
+/// One mip level: RGBA texels, row by row from the top.
+#[derive(Debug, Clone, PartialEq)]
+struct Level {
+    width: u32,
+    height: u32,
+    texels: Vec<glam::Vec4>,
+}
+
+/// A mip-mapped RGBA texture for UsdUVTexture, looked up at `st` (origin at the
+/// image's lower left, as USD's texture coordinates are) with a footprint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Texture {
+    levels: Vec<Level>,
+    pub wrap: [Wrap; 2],
+}
+
+impl Texture {
+    /// The texture of `texels` (`width * height`, row by row from the top) with its
+    /// mip chain (each level the 2x2 box average of the one above, down to 1x1).
+    /// `None` for an empty or inconsistent image.
+    #[must_use]
+    pub fn new(width: u32, height: u32, texels: Vec<glam::Vec4>, wrap: [Wrap; 2]) -> Option<Self> {
+        if width == 0 || height == 0 || texels.len() != width as usize * height as usize {
+            return None;
+        }
+        let mut levels = vec![Level { width, height, texels }];
+        while let Some(last) = levels.last().filter(|l| l.width > 1 || l.height > 1) {
+            let (w, h) = (last.width.div_ceil(2), last.height.div_ceil(2));
+            let mut next = Vec::with_capacity(w as usize * h as usize);
+            for y in 0..h {
+                for x in 0..w {
+                    let at = |dx: u32, dy: u32| {
+                        let (sx, sy) = ((2 * x + dx).min(last.width - 1), (2 * y + dy).min(last.height - 1));
+                        last.texels[(sy * last.width + sx) as usize]
+                    };
+                    next.push((at(0, 0) + at(1, 0) + at(0, 1) + at(1, 1)) * 0.25);
+                }
+            }
+            levels.push(Level { width: w, height: h, texels: next });
+        }
+        Some(Self { levels, wrap })
+    }
+
+    /// Width and height of the full-resolution level.
+    #[must_use]
+    pub fn size(&self) -> [u32; 2] {
+        [self.levels[0].width, self.levels[0].height]
+    }
+
+    /// Trilinear lookup: `st` in texture space, `footprint` the width in `st` of the
+    /// area the lookup stands for (the shading point's screen-space derivatives, or
+    /// an undersampled subtriangle's extent); 0 for the finest level.
+    #[must_use]
+    pub fn sample(&self, st: glam::Vec2, footprint: f32) -> glam::Vec4 {
+        let [w, h] = self.size();
+        let texels = footprint.max(0.0) * w.max(h) as f32;
+        let lambda = if texels > 1.0 { texels.log2() } else { 0.0 };
+        let top = (self.levels.len() - 1) as f32;
+        let lambda = lambda.clamp(0.0, top);
+        let k = lambda.floor() as usize;
+        let f = lambda - k as f32;
+        let a = self.bilinear(k, st);
+        if f > 0.0 && k + 1 < self.levels.len() { a.lerp(self.bilinear(k + 1, st), f) } else { a }
+    }
+
+    fn bilinear(&self, k: usize, st: glam::Vec2) -> glam::Vec4 {
+        let level = &self.levels[k];
+        let x = st.x * level.width as f32 - 0.5;
+        // t = 0 is the bottom row.
+        let y = (1.0 - st.y) * level.height as f32 - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let texel = |xi: i64, yi: i64| self.texel(level, xi, yi);
+        let (xi, yi) = (x0 as i64, y0 as i64);
+        let top = texel(xi, yi).lerp(texel(xi + 1, yi), fx);
+        let bottom = texel(xi, yi + 1).lerp(texel(xi + 1, yi + 1), fx);
+        top.lerp(bottom, fy)
+    }
+
+    fn texel(&self, level: &Level, x: i64, y: i64) -> glam::Vec4 {
+        let wrap = |i: i64, n: u32, mode: Wrap| -> Option<i64> {
+            let n = i64::from(n);
+            match mode {
+                Wrap::Black => (0..n).contains(&i).then_some(i),
+                Wrap::Clamp => Some(i.clamp(0, n - 1)),
+                Wrap::Repeat => Some(i.rem_euclid(n)),
+                Wrap::Mirror => {
+                    let m = i.rem_euclid(2 * n);
+                    Some(if m < n { m } else { 2 * n - 1 - m })
+                }
+            }
+        };
+        match (wrap(x, level.width, self.wrap[0]), wrap(y, level.height, self.wrap[1])) {
+            (Some(x), Some(y)) => level.texels[(y * i64::from(level.width) + x) as usize],
+            _ => glam::Vec4::ZERO,
+        }
+    }
+}
+
+/// UsdTransform2d: `st` scaled, then rotated by `rotation` degrees
+/// (counter-clockwise), then translated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transform2d {
+    pub scale: glam::Vec2,
+    pub rotation: f32,
+    pub translation: glam::Vec2,
+}
+
+impl Default for Transform2d {
+    fn default() -> Self {
+        Self { scale: glam::Vec2::ONE, rotation: 0.0, translation: glam::Vec2::ZERO }
+    }
+}
+
+impl Transform2d {
+    #[must_use]
+    pub fn apply(&self, st: glam::Vec2) -> glam::Vec2 {
+        let p = st * self.scale;
+        let (s, c) = self.rotation.to_radians().sin_cos();
+        glam::Vec2::new(c * p.x - s * p.y, s * p.x + c * p.y) + self.translation
+    }
+}
+
+#[cfg(test)]
+mod texture_tests {
+    use super::*;
+    use glam::{Vec2, Vec4};
+
+    /// An `n` x `n` checker, white in the image's top-left texel.
+    fn checker(n: u32, wrap: Wrap) -> Texture {
+        let texels = (0..n * n)
+            .map(|i| if (i % n + i / n) % 2 == 0 { Vec4::ONE } else { Vec4::new(0.0, 0.0, 0.0, 1.0) })
+            .collect();
+        Texture::new(n, n, texels, [wrap; 2]).expect("a texture")
+    }
+
+    #[test]
+    fn st_puts_the_origin_at_the_lower_left() {
+        let t = checker(4, Wrap::Clamp);
+        // Texel centres: (0.125, 0.875) is the top-left texel (white), (0.125, 0.625)
+        // the one below it (black), (0.125, 0.125) the bottom-left (black: 4 rows).
+        assert_eq!(t.sample(Vec2::new(0.125, 0.875), 0.0), Vec4::ONE);
+        assert_eq!(t.sample(Vec2::new(0.125, 0.625), 0.0).x, 0.0);
+        assert_eq!(t.sample(Vec2::new(0.125, 0.125), 0.0).x, 0.0);
+        assert_eq!(t.sample(Vec2::new(0.375, 0.125), 0.0).x, 1.0);
+    }
+
+    #[test]
+    fn wrap_modes() {
+        let at = |wrap, s: f32| checker(4, wrap).sample(Vec2::new(s, 0.875), 0.0).x;
+        // One texel beyond the right edge (s = 1.125): texel column 4.
+        assert_eq!(at(Wrap::Black, 1.125), 0.0);
+        assert_eq!(checker(4, Wrap::Black).sample(Vec2::new(1.125, 0.875), 0.0).w, 0.0, "black is transparent");
+        assert_eq!(at(Wrap::Clamp, 1.125), at(Wrap::Clamp, 0.875));
+        assert_eq!(at(Wrap::Repeat, 1.125), at(Wrap::Repeat, 0.125));
+        assert_eq!(at(Wrap::Mirror, 1.125), at(Wrap::Mirror, 0.875));
+        assert_eq!(at(Wrap::Mirror, -0.125), at(Wrap::Mirror, 0.125));
+    }
+
+    #[test]
+    fn a_wide_footprint_averages_the_checker() {
+        let t = checker(64, Wrap::Repeat);
+        // A texel's centre.
+        let st = Vec2::new(37.5 / 64.0, 20.5 / 64.0);
+        assert!((t.sample(st, 0.0).x - 0.5).abs() > 0.49, "finest level: a texel");
+        assert!((t.sample(st, 0.5).x - 0.5).abs() < 1e-3, "a footprint of half the texture");
+        // In between, trilinear blending moves smoothly towards grey.
+        let c = |f: f32| (t.sample(st, f).x - 0.5).abs();
+        assert!(c(1.0 / 64.0) >= c(4.0 / 64.0) && c(4.0 / 64.0) >= c(16.0 / 64.0));
+    }
+
+    #[test]
+    fn transform2d_scales_rotates_then_translates() {
+        let t = Transform2d { scale: Vec2::new(2.0, 1.0), rotation: 90.0, translation: Vec2::new(0.5, 0.0) };
+        let p = t.apply(Vec2::new(1.0, 0.0));
+        assert!((p - Vec2::new(0.5, 2.0)).length() < 1e-5, "{p}");
+        assert_eq!(Transform2d::default().apply(Vec2::new(0.3, 0.4)), Vec2::new(0.3, 0.4));
+    }
+}
