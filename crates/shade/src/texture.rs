@@ -363,7 +363,7 @@ mod texture_tests {
     /// An `n` x `n` checker, white in the image's top-left texel.
     fn checker(n: u32, wrap: Wrap) -> Texture {
         let texels = (0..n * n)
-            .map(|i| if (i % n + i / n) % 2 == 0 { Vec4::ONE } else { Vec4::new(0.0, 0.0, 0.0, 1.0) })
+            .map(|i| if (i % n + i / n).is_multiple_of(2) { Vec4::ONE } else { Vec4::new(0.0, 0.0, 0.0, 1.0) })
             .collect();
         Texture::new(n, n, texels, [wrap; 2]).expect("a texture")
     }
