@@ -152,33 +152,26 @@ fn slurm_scripts_render_the_shot_exactly_when_run_as_slurm_would() {
     let dir = TempDir::new("slurm-dry-run");
     let scene = fixture("features.usda");
     let scene = scene.to_str().expect("utf-8");
-    let out = streak(
-        &dir.0,
-        [
-            "submit",
-            "slurm",
-            scene,
-            "--frames",
-            "1-3",
-            "--tiles",
-            "2",
-            "-o",
-            "shot/f.####.exr",
-            "--png",
-            "shot/f.####.png",
-            "--res",
-            "96x72",
-            "--spp",
-            "4",
-            "--shading",
-            "regular",
-            "--partition",
-            "render",
-            "--time",
-            "10:00",
-            "--dry-run",
-        ],
-    );
+    // The shot: 3 frames of 2 tiles, into shot/, with `extra` options.
+    let shot = |extra: &[&str]| {
+        let mut args = vec!["submit", "slurm", scene, "--frames", "1-3", "--tiles", "2", "-o", "shot/f.####.exr"];
+        args.extend(["--res", "96x72"]);
+        args.extend(extra);
+        streak(&dir.0, args)
+    };
+    let out = shot(&[
+        "--png",
+        "shot/f.####.png",
+        "--spp",
+        "4",
+        "--shading",
+        "regular",
+        "--partition",
+        "render",
+        "--time",
+        "10:00",
+        "--dry-run",
+    ]);
     assert_success(&out);
     let printed = text(&out.stdout);
     let jobs = scripts(&printed);
@@ -228,24 +221,7 @@ fn slurm_scripts_render_the_shot_exactly_when_run_as_slurm_would() {
 
     // --resume: frames whose output exists complete are not submitted again.
     std::fs::remove_file(dir.join("shot/f.0002.exr")).expect("rm");
-    let out = streak(
-        &dir.0,
-        [
-            "submit",
-            "slurm",
-            scene,
-            "--frames",
-            "1-3",
-            "--tiles",
-            "2",
-            "-o",
-            "shot/f.####.exr",
-            "--res",
-            "96x72",
-            "--resume",
-            "--dry-run",
-        ],
-    );
+    let out = shot(&["--resume", "--dry-run"]);
     assert_success(&out);
     let resumed = scripts(&text(&out.stdout));
     assert_eq!(resumed.len(), 2, "{}", text(&out.stdout));
