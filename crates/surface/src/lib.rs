@@ -1,0 +1,578 @@
+//! Subdivision surfaces: Catmull-Clark and Loop, with OpenSubdiv's creases, corners
+//! and boundary rules, as stencils.
+//!
+//! # What it computes
+//!
+//! A control mesh (a [`Cage`]: faces, creases, corners, holes) is refined
+//! uniformly `levels` times, and every vertex of the finest level is projected to
+//! the limit surface. Refinement is linear in the control points: every refined
+//! point is a fixed weighted sum of control points that depends on the topology
+//! and the sharpness alone. So a [`Surface`] is built once from the topology, as
+//! sparse [`Stencil`] tables, and [`Surface::evaluate`] applies them to any number
+//! of time samples of the points (and [`Surface::vertex_stencil`] to any per-vertex
+//! primvar).
+//!
+//! # Rules (OpenSubdiv 3, `opensubdiv/sdc`)
+//!
+//! The rules are OpenSubdiv's, written anew from its `Sdc` documentation and
+//! sources (`catmarkScheme.h`, `loopScheme.h`, `crease.cpp`, `scheme.h`, and the
+//! boundary tagging of `far/topologyRefinerFactory.cpp`):
+//!
+//! - **Catmull-Clark** (any polygons; quads after one level) and **Loop** (triangles
+//!   only): face, edge and vertex points with the smooth masks, the crease mask
+//!   (edge midpoints; `3/4 v + 1/8 (a + b)` at a vertex with two sharp edges) and
+//!   the corner mask (the vertex stays put).
+//! - **Creases** with sharpness `s`: `s >= 10` never decays (infinitely sharp);
+//!   below that each level decrements it by one ([`CreaseMethod::Uniform`]) or first
+//!   mixes in a quarter of the neighbouring creases' average ([`CreaseMethod::Chaikin`]).
+//!   Where a vertex's or edge's rule changes between a level and the next, the two
+//!   masks are blended by the decaying sharpness, so a sharpness of 2.5 is a surface
+//!   between those of 2 and 3.
+//! - **Corners**: vertex sharpness, decaying the same way; a vertex with more than
+//!   two sharp edges is a corner too.
+//! - **Boundaries** are infinitely sharp creases. [`Boundary::EdgeAndCorner`] also
+//!   pins vertices of a single face; [`Boundary::None`] leaves out (as holes) every
+//!   face touching a boundary vertex whose boundary edges were not authored
+//!   infinitely sharp. Non-manifold edges are infinitely sharp, non-manifold
+//!   vertices infinitely sharp corners.
+//! - **Limit positions** use the limit masks of the finest level's rule (smooth:
+//!   Catmull-Clark `(n² v + 4 Σ e + Σ d) / (n (n + 5))`, Loop's `1 / (n + 3 / (8 γ))`
+//!   edge weight; crease `(e₀ + 4 v + e₁) / 6`, the cubic B-spline of the crease
+//!   curve; corner `v`), and normals are `tangent1 x tangent2` of the limit tangent
+//!   masks. Along sharp features the surface has several normals: the vertex is
+//!   split, one output vertex per sector of faces between sharp edges (crease
+//!   sectors from the crease tangent masks, corner sectors from the fan of limit
+//!   points around them).
+//!
+//! # Why not a crate
+//!
+//! `opensubdiv-petite` builds OpenSubdiv with cmake and libclang, which breaks the
+//! two-command setup. `subdiv-kernels` 0.1 (pure Rust) computes Catmull-Clark limit
+//! stencils only (Loop limits are unimplemented), reads "no boundary interpolation"
+//! as averaging a partial neighbourhood rather than OpenSubdiv's holes, and brings
+//! a procedural-macro dependency; the rules above are a few hundred lines, and the
+//! tests below check them against closed forms.
+//!
+//! ```
+//! use streak_surface::{Cage, Options, Surface};
+//! use glam::Vec3;
+//! // A unit cube centred on the origin.
+//! let points: Vec<Vec3> = (0..8)
+//!     .map(|i| Vec3::new((i & 1) as f32 - 0.5, ((i >> 1) & 1) as f32 - 0.5, ((i >> 2) & 1) as f32 - 0.5))
+//!     .collect();
+//! let faces = vec![0, 2, 3, 1, 4, 5, 7, 6, 0, 1, 5, 4, 2, 6, 7, 3, 0, 4, 6, 2, 1, 3, 7, 5];
+//! let cage = Cage::new(8, vec![4; 6], faces);
+//! let surface = Surface::new(&cage, &Options::default(), 2).unwrap();
+//! let (positions, normals) = surface.evaluate(&points);
+//! // The corner (0.5, 0.5, 0.5) converges to (0.25, 0.25, 0.25) (its limit mask,
+//! // (9 v + 4 Σ e + Σ d) / 24), and its normal points along the diagonal.
+//! let corner = surface.output_of_control_vertex(7).unwrap();
+//! assert!((positions[corner] - Vec3::splat(0.25)).length() < 1e-6);
+//! assert!(normals[corner].dot(Vec3::ONE.normalize()) > 0.9999);
+//! assert_eq!(surface.triangles().len(), 6 * 16 * 2);
+//! ```
+
+mod limit;
+mod refine;
+mod stencil;
+mod topology;
+
+pub use stencil::Stencil;
+pub use topology::INFINITELY_SHARP;
+
+use glam::Vec3;
+use limit::NormalRule;
+use std::collections::HashMap;
+use topology::{Level, TopologyError};
+
+/// A subdivision scheme (USD `subdivisionScheme`; `bilinear` and `none` are not
+/// smooth surfaces and stay with the caller).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Scheme {
+    #[default]
+    CatmullClark,
+    /// Triangles only.
+    Loop,
+}
+
+/// USD `interpolateBoundary` (OpenSubdiv's `VtxBoundaryInterpolation`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Boundary {
+    /// `none`: faces touching the boundary are not part of the surface.
+    None,
+    /// `edgeOnly`: boundary edges are infinitely sharp creases.
+    EdgeOnly,
+    /// `edgeAndCorner` (USD's default): also vertices of a single face are corners.
+    #[default]
+    EdgeAndCorner,
+}
+
+/// How semi-sharp creases decay (OpenSubdiv's `CreasingMethod`; USD has no
+/// attribute for it, and OpenSubdiv's default is uniform).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CreaseMethod {
+    #[default]
+    Uniform,
+    Chaikin,
+}
+
+/// USD `triangleSubdivisionRule`: Catmull-Clark's weights on triangles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TriangleRule {
+    #[default]
+    CatmullClark,
+    /// `smooth`: Hbr's modified edge weights next to triangles.
+    Smooth,
+}
+
+/// The options of a surface.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Options {
+    pub scheme: Scheme,
+    pub boundary: Boundary,
+    pub crease_method: CreaseMethod,
+    pub triangle_rule: TriangleRule,
+}
+
+/// A crease edge between two control vertices.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Crease {
+    pub vertices: [u32; 2],
+    /// 0 smooth; `>= INFINITELY_SHARP` never decays.
+    pub sharpness: f32,
+}
+
+/// A control mesh.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Cage {
+    pub vertex_count: usize,
+    pub face_counts: Vec<u32>,
+    pub face_indices: Vec<u32>,
+    /// Faces left out of the surface (they still shape their neighbours).
+    pub holes: Vec<u32>,
+    pub creases: Vec<Crease>,
+    /// (vertex, sharpness).
+    pub corners: Vec<(u32, f32)>,
+}
+
+/// A problem with a control mesh.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SurfaceError {
+    /// Authored data that cannot be right (lengths that do not add up, an index out
+    /// of range, a sharpness that is not a number); `attribute` is the USD name.
+    #[error("{attribute}: {message}")]
+    Invalid { attribute: &'static str, message: String },
+    /// A mesh these rules do not define a surface for.
+    #[error("{0}")]
+    Unsupported(String),
+}
+
+fn invalid(attribute: &'static str, message: String) -> SurfaceError {
+    SurfaceError::Invalid { attribute, message }
+}
+
+fn sharpness_value(attribute: &'static str, i: usize, s: f32) -> Result<f32, SurfaceError> {
+    if s.is_nan() {
+        return Err(invalid(attribute, format!("value {i} is not a number")));
+    }
+    Ok(s.clamp(0.0, INFINITELY_SHARP))
+}
+
+fn vertex_index(attribute: &'static str, i: i64, vertex_count: usize) -> Result<u32, SurfaceError> {
+    u32::try_from(i)
+        .ok()
+        .filter(|&v| (v as usize) < vertex_count)
+        .ok_or_else(|| invalid(attribute, format!("index {i} out of range for {vertex_count} points")))
+}
+
+impl Cage {
+    /// A cage without creases, corners or holes.
+    #[must_use]
+    pub fn new(vertex_count: usize, face_counts: Vec<u32>, face_indices: Vec<u32>) -> Self {
+        Self { vertex_count, face_counts, face_indices, ..Self::default() }
+    }
+
+    /// Sets the creases from USD's `creaseIndices`, `creaseLengths` and
+    /// `creaseSharpnesses` (one sharpness per crease, or one per crease edge).
+    /// Negative sharpness is smooth; `inf` and values from 10 up are infinitely sharp.
+    ///
+    /// # Errors
+    /// Lengths that do not add up, indices out of range, NaN sharpness.
+    pub fn set_usd_creases(&mut self, indices: &[i64], lengths: &[i64], sharpnesses: &[f32]) -> Result<(), SurfaceError> {
+        let mut lens = Vec::with_capacity(lengths.len());
+        let mut total = 0usize;
+        for &l in lengths {
+            let l = usize::try_from(l)
+                .ok()
+                .filter(|&l| l >= 2)
+                .ok_or_else(|| invalid("creaseLengths", format!("length {l} is not at least 2")))?;
+            total = total.saturating_add(l);
+            lens.push(l);
+        }
+        if total != indices.len() {
+            return Err(invalid(
+                "creaseLengths",
+                format!("lengths add up to {total}, but creaseIndices has {} values", indices.len()),
+            ));
+        }
+        let edges: usize = lens.iter().map(|l| l - 1).sum();
+        let per_edge = sharpnesses.len() == edges && sharpnesses.len() != lens.len();
+        if !(per_edge || sharpnesses.len() == lens.len()) {
+            return Err(invalid(
+                "creaseSharpnesses",
+                format!(
+                    "{} values for {} creases of {edges} edges (need one per crease or one per edge)",
+                    sharpnesses.len(),
+                    lens.len()
+                ),
+            ));
+        }
+        let mut start = 0;
+        let mut edge = 0;
+        self.creases.clear();
+        for (c, &l) in lens.iter().enumerate() {
+            for k in 0..l - 1 {
+                let a = vertex_index("creaseIndices", indices[start + k], self.vertex_count)?;
+                let b = vertex_index("creaseIndices", indices[start + k + 1], self.vertex_count)?;
+                let i = if per_edge { edge } else { c };
+                let sharpness = sharpness_value("creaseSharpnesses", i, sharpnesses[i])?;
+                self.creases.push(Crease { vertices: [a, b], sharpness });
+                edge += 1;
+            }
+            start += l;
+        }
+        Ok(())
+    }
+
+    /// Sets the corners from USD's `cornerIndices` and `cornerSharpnesses`.
+    ///
+    /// # Errors
+    /// Arrays of different lengths, indices out of range, NaN sharpness.
+    pub fn set_usd_corners(&mut self, indices: &[i64], sharpnesses: &[f32]) -> Result<(), SurfaceError> {
+        if indices.len() != sharpnesses.len() {
+            return Err(invalid(
+                "cornerSharpnesses",
+                format!("{} values for {} cornerIndices", sharpnesses.len(), indices.len()),
+            ));
+        }
+        self.corners = indices
+            .iter()
+            .zip(sharpnesses)
+            .enumerate()
+            .map(|(i, (&v, &s))| {
+                Ok((vertex_index("cornerIndices", v, self.vertex_count)?, sharpness_value("cornerSharpnesses", i, s)?))
+            })
+            .collect::<Result<_, SurfaceError>>()?;
+        Ok(())
+    }
+
+    /// The base level, tagged as OpenSubdiv's refiner factory tags it.
+    fn base_level(&self, options: &Options) -> Result<Level, SurfaceError> {
+        let mut creases = HashMap::with_capacity(self.creases.len());
+        for c in &self.creases {
+            let [a, b] = c.vertices;
+            let s = creases.entry((a.min(b), a.max(b))).or_insert(0.0f32);
+            *s = s.max(c.sharpness);
+        }
+        let mut sharpness = vec![0.0f32; self.vertex_count];
+        for &(v, s) in &self.corners {
+            if let Some(x) = sharpness.get_mut(v as usize) {
+                *x = x.max(s);
+            }
+        }
+        let mut hole = vec![false; self.face_counts.len()];
+        for &h in &self.holes {
+            if let Some(x) = hole.get_mut(h as usize) {
+                *x = true;
+            }
+        }
+        let level = Level::new(
+            self.vertex_count,
+            &self.face_counts,
+            self.face_indices.clone(),
+            hole,
+            &creases,
+            sharpness,
+            true,
+        )
+        .map_err(|e| match e {
+            TopologyError::IndexOutOfRange { face, index } => invalid(
+                "faceVertexIndices",
+                format!("face {face}: index {index} out of range for {} points", self.vertex_count),
+            ),
+            TopologyError::TooFewVertices { face } => {
+                invalid("faceVertexCounts", format!("face {face} has fewer than 3 vertices (or the counts do not add up)"))
+            }
+            TopologyError::RepeatedVertex { face } => SurfaceError::Unsupported(format!(
+                "face {face} uses a vertex twice, which subdivision does not define"
+            )),
+        })?;
+        let mut level = level;
+        if options.boundary == Boundary::EdgeAndCorner {
+            for v in 0..self.vertex_count {
+                if level.vertex_faces.get(v).len() == 1 && level.vertex_edges.get(v).len() == 2 {
+                    level.vertex_sharpness[v] = INFINITELY_SHARP;
+                }
+            }
+        }
+        if options.boundary == Boundary::None {
+            // Faces at a boundary vertex whose boundary edges were not authored
+            // infinitely sharp are holes.
+            for v in 0..self.vertex_count {
+                let excluded = level.vertex_edges.get(v).iter().any(|&e| {
+                    let [a, b] = level.edges[e as usize];
+                    level.edge_faces.get(e as usize).len() == 1
+                        && creases.get(&(a.min(b), a.max(b))).is_none_or(|&s| s < INFINITELY_SHARP)
+                });
+                if excluded {
+                    for &f in level.vertex_faces.get(v) {
+                        level.hole[f as usize] = true;
+                    }
+                }
+            }
+        }
+        Ok(level)
+    }
+}
+
+/// A control mesh refined and projected to its limit surface: stencils from the
+/// control points to every output vertex, and the output triangles.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Surface {
+    levels: u8,
+    /// Control points -> finest-level vertices (not projected).
+    refined: Stencil,
+    /// Control points -> limit positions of the finest-level vertices.
+    position: Stencil,
+    tangent1: Stencil,
+    tangent2: Stencil,
+    /// Per output vertex: its finest-level vertex and normal rule.
+    outputs: Vec<(u32, NormalRule)>,
+    /// Per finest-level vertex: its incident (non-hole and hole) faces, as the
+    /// polygons of finest-level vertices, for [`NormalRule::Faces`].
+    faces: Vec<Vec<u32>>,
+    triangles: Vec<[u32; 3]>,
+    /// The finest level's faces (for topology checks).
+    final_counts: Vec<u32>,
+    final_indices: Vec<u32>,
+    /// Control vertex -> its first output vertex.
+    control_outputs: Vec<Option<u32>>,
+}
+
+impl Surface {
+    /// `cage` refined `levels` times (0: the control mesh itself, flat-shaded by
+    /// area-weighted vertex normals) under `options`.
+    ///
+    /// # Errors
+    /// Invalid topology ([`SurfaceError::Invalid`]); Loop on a mesh with faces that
+    /// are not triangles, or faces that repeat a vertex ([`SurfaceError::Unsupported`]).
+    pub fn new(cage: &Cage, options: &Options, levels: u8) -> Result<Self, SurfaceError> {
+        let mut level = cage.base_level(options)?;
+        if options.scheme == Scheme::Loop && cage.face_counts.iter().any(|&c| c != 3) {
+            return Err(SurfaceError::Unsupported("Loop subdivision needs a mesh of triangles".into()));
+        }
+        let n0 = cage.vertex_count;
+        let mut refined = Stencil::identity(n0);
+        for _ in 0..levels {
+            let step = refine::step(&level, options).map_err(|e| {
+                SurfaceError::Unsupported(format!("refinement produced an invalid level ({e:?}), a bug"))
+            })?;
+            refined = step.stencil.compose(&refined, n0);
+            level = step.child;
+        }
+        let (position, tangent1, tangent2, sectors) = if levels == 0 {
+            let sectors = (0..level.vertex_count as u32)
+                .map(|v| {
+                    vec![limit::Sector {
+                        vertex: v,
+                        normal: NormalRule::Faces(v),
+                        faces: level.rings[v as usize].as_ref().map(|r| (0..r.faces.len()).collect()).unwrap_or_default(),
+                    }]
+                })
+                .collect();
+            (refined.clone(), Stencil::new(), Stencil::new(), sectors)
+        } else {
+            let l = limit::limit(&level, options.scheme);
+            (l.position.compose(&refined, n0), l.tangent1.compose(&refined, n0), l.tangent2.compose(&refined, n0), l.sectors)
+        };
+
+        // Output vertices, and which one each face corner uses.
+        let mut outputs = Vec::new();
+        let mut corner_output = vec![u32::MAX; level.face_verts.len()];
+        for (v, list) in sectors.into_iter().enumerate() {
+            for s in list {
+                let o = outputs.len() as u32;
+                match &level.rings[v] {
+                    Some(ring) => {
+                        for &k in &s.faces {
+                            if let Some(&(f, c)) = ring.faces.get(k) {
+                                corner_output[level.face_offsets[f as usize] + c] = o;
+                            }
+                        }
+                    }
+                    None => {
+                        for &f in level.vertex_faces.get(v) {
+                            let start = level.face_offsets[f as usize];
+                            for (c, &x) in level.face(f as usize).iter().enumerate() {
+                                if x as usize == v {
+                                    corner_output[start + c] = o;
+                                }
+                            }
+                        }
+                    }
+                }
+                outputs.push((s.vertex, s.normal));
+            }
+        }
+        // A vertex of a manifold ring whose sectors missed a corner (cannot happen
+        // for well-formed rings) falls back on the vertex's first output.
+        let mut first_output = vec![u32::MAX; level.vertex_count];
+        for (o, (v, _)) in outputs.iter().enumerate().rev() {
+            first_output[*v as usize] = o as u32;
+        }
+        for (c, o) in corner_output.iter_mut().enumerate() {
+            if *o == u32::MAX {
+                *o = first_output[level.face_verts[c] as usize];
+            }
+        }
+
+        let mut triangles = Vec::new();
+        for f in 0..level.face_count() {
+            if level.hole[f] {
+                continue;
+            }
+            let start = level.face_offsets[f];
+            let corners: Vec<u32> = (0..level.face(f).len()).map(|c| corner_output[start + c]).collect();
+            for k in 1..corners.len() - 1 {
+                triangles.push([corners[0], corners[k], corners[k + 1]]);
+            }
+        }
+        let faces = (0..level.vertex_count)
+            .map(|v| {
+                let fs = level.vertex_faces.get(v);
+                fs.iter().flat_map(|&f| level.face(f as usize).iter().copied().chain([u32::MAX])).collect()
+            })
+            .collect();
+        // Vertex points are the last block of every level, so control vertex `v`
+        // is the same distance from the end of the finest level.
+        let finest = level.vertex_count;
+        let control_outputs = (0..n0)
+            .map(|v| {
+                let f = finest.checked_sub(n0 - v)?;
+                first_output.get(f).copied().filter(|&o| o != u32::MAX)
+            })
+            .collect();
+        let surface = Self {
+            levels,
+            refined,
+            position,
+            tangent1,
+            tangent2,
+            outputs,
+            faces,
+            triangles,
+            final_counts: level.face_counts(),
+            final_indices: level.face_verts.clone(),
+            control_outputs,
+        };
+        Ok(surface)
+    }
+
+    /// Refinement levels.
+    #[must_use]
+    pub fn levels(&self) -> u8 {
+        self.levels
+    }
+
+    /// Number of output vertices (finest-level vertices, split along sharp features).
+    #[must_use]
+    pub fn vertex_count(&self) -> usize {
+        self.outputs.len()
+    }
+
+    /// The output triangles (quads split along their first diagonal), holes left out.
+    #[must_use]
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    /// The finest level's faces as (counts, vertex indices), before vertices are
+    /// split and holes left out.
+    #[must_use]
+    pub fn final_faces(&self) -> (&[u32], &[u32]) {
+        (&self.final_counts, &self.final_indices)
+    }
+
+    /// Control points -> limit positions of the finest-level vertices.
+    #[must_use]
+    pub fn limit_stencil(&self) -> &Stencil {
+        &self.position
+    }
+
+    /// Control points -> finest-level vertices, before the limit projection: for
+    /// per-vertex primvars (take output vertex `o`'s row from
+    /// [`Surface::finest_vertex`]).
+    #[must_use]
+    pub fn vertex_stencil(&self) -> &Stencil {
+        &self.refined
+    }
+
+    /// The finest-level vertex of output vertex `o`.
+    #[must_use]
+    pub fn finest_vertex(&self, o: usize) -> Option<u32> {
+        self.outputs.get(o).map(|(v, _)| *v)
+    }
+
+    /// An output vertex at control vertex `v`'s limit (the first of its sectors).
+    #[must_use]
+    pub fn output_of_control_vertex(&self, v: usize) -> Option<usize> {
+        self.control_outputs.get(v).copied().flatten().map(|o| o as usize)
+    }
+
+    /// Limit positions and unit normals of every output vertex for one set of
+    /// control points (missing points count as the origin).
+    #[must_use]
+    pub fn evaluate(&self, control: &[Vec3]) -> (Vec<Vec3>, Vec<Vec3>) {
+        let limit = self.position.apply(control);
+        let t1 = self.tangent1.apply(control);
+        let t2 = self.tangent2.apply(control);
+        let at = |i: u32| limit.get(i as usize).copied().unwrap_or(Vec3::ZERO);
+        let mut positions = Vec::with_capacity(self.outputs.len());
+        let mut normals = Vec::with_capacity(self.outputs.len());
+        for (v, rule) in &self.outputs {
+            positions.push(at(*v));
+            let n = match rule {
+                NormalRule::Tangents(r) => {
+                    let (a, b) = (t1.get(*r as usize), t2.get(*r as usize));
+                    a.zip(b).map(|(a, b)| a.cross(*b)).unwrap_or(Vec3::ZERO)
+                }
+                NormalRule::Fan { center, ring } => {
+                    let c = at(*center);
+                    ring.windows(2).map(|w| (at(w[0]) - c).cross(at(w[1]) - c)).sum()
+                }
+                NormalRule::Faces(_) => Vec3::ZERO,
+            };
+            // Degenerate tangents (a collapsed cage) fall back on the faces.
+            let n = if n.length_squared() > 0.0 && n.is_finite() { n } else { self.face_normal(*v, &at) };
+            normals.push(n.normalize_or(Vec3::Z));
+        }
+        (positions, normals)
+    }
+
+    /// Area-weighted normal of the faces around finest-level vertex `v` (Newell).
+    fn face_normal(&self, v: u32, at: &dyn Fn(u32) -> Vec3) -> Vec3 {
+        let Some(list) = self.faces.get(v as usize) else { return Vec3::ZERO };
+        let mut n = Vec3::ZERO;
+        for poly in list.split(|&x| x == u32::MAX) {
+            for (k, &a) in poly.iter().enumerate() {
+                let b = poly[(k + 1) % poly.len()];
+                n += at(a).cross(at(b));
+            }
+        }
+        n
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,276 @@
+//! One refinement step: the child level and the stencil that places its vertices,
+//! with OpenSubdiv's rules (`Sdc::Scheme<SCHEME_CATMARK>`, `<SCHEME_LOOP>`,
+//! `Sdc::Crease`).
+
+use crate::stencil::Stencil;
+use crate::topology::{INFINITELY_SHARP, Level, Rule, TopologyError};
+use crate::{CreaseMethod, Options, Scheme, TriangleRule};
+use std::collections::HashMap;
+
+/// One level of sharpness decay (`Sdc::Crease::decrementSharpness`).
+pub(crate) fn decrement(s: f32) -> f32 {
+    if s <= 0.0 {
+        0.0
+    } else if s >= INFINITELY_SHARP {
+        INFINITELY_SHARP
+    } else if s > 1.0 {
+        s - 1.0
+    } else {
+        0.0
+    }
+}
+
+/// The sharpness of the child of an edge of sharpness `s` at a vertex whose edges
+/// have `around` sharpness (`Sdc::Crease::SubdivideEdgeSharpnessAtVertex`): uniform
+/// decrements; Chaikin first mixes in a quarter of the average of the other
+/// semi-sharp edges there.
+pub(crate) fn child_edge_sharpness(method: CreaseMethod, s: f32, around: &[f32]) -> f32 {
+    if method == CreaseMethod::Uniform || around.len() < 2 || s <= 0.0 || s >= INFINITELY_SHARP {
+        return decrement(s);
+    }
+    let semi = |x: f32| x > 0.0 && x < INFINITELY_SHARP;
+    let (sum, count) = around.iter().filter(|&&x| semi(x)).fold((0.0f32, 0u32), |(a, n), &x| (a + x, n + 1));
+    let mut s = s;
+    if count > 1 {
+        let others = (sum - s) / (count - 1) as f32;
+        s = 0.75 * s + 0.25 * others;
+    }
+    let s = s - 1.0;
+    if s > 0.0 { s } else { 0.0 }
+}
+
+/// The fractional weight of a vertex's parent rule when the rule changes with the
+/// decay (`Sdc::Crease::ComputeFractionalWeightAtVertex`).
+fn transition_weight(parent_vertex: f32, child_vertex: f32, parent: &[f32], child: &[f32]) -> f64 {
+    let mut sum = 0.0f64;
+    let mut count = 0u32;
+    if parent_vertex > 0.0 && child_vertex <= 0.0 {
+        sum += f64::from(parent_vertex);
+        count += 1;
+    }
+    for (&p, &c) in parent.iter().zip(child) {
+        if p > 0.0 && c <= 0.0 {
+            sum += f64::from(p);
+            count += 1;
+        }
+    }
+    if count == 0 { 0.0 } else { (sum / f64::from(count)).min(1.0) }
+}
+
+pub(crate) struct Step {
+    pub child: Level,
+    pub stencil: Stencil,
+}
+
+/// A weighted sum over parent vertices, merged when pushed into a stencil.
+type Mask = Vec<(u32, f64)>;
+
+fn scaled(mask: &Mask, w: f64) -> impl Iterator<Item = (u32, f64)> + '_ {
+    mask.iter().map(move |&(i, x)| (i, x * w))
+}
+
+/// The mask of `v`'s rule, `face_points` giving each incident face's point (CC) as
+/// a parent mask.
+fn vertex_mask(
+    level: &Level,
+    scheme: Scheme,
+    v: u32,
+    rule: Rule,
+    sharp: &[f32],
+    face_point: &dyn Fn(u32) -> Mask,
+) -> Mask {
+    let edges = level.vertex_edges.get(v as usize);
+    match rule {
+        Rule::Corner => vec![(v, 1.0)],
+        Rule::Crease => {
+            let mut m = vec![(v, 0.75)];
+            for (&e, _) in edges.iter().zip(sharp).filter(|(_, s)| **s > 0.0) {
+                m.push((level.other(e, v), 0.125));
+            }
+            m
+        }
+        Rule::Smooth => {
+            let faces = level.vertex_faces.get(v as usize);
+            let interior = level.rings[v as usize].as_ref().is_some_and(|r| !r.boundary);
+            if !interior || faces.len() != edges.len() || faces.len() < 2 {
+                return vec![(v, 1.0)];
+            }
+            let n = faces.len() as f64;
+            match scheme {
+                Scheme::CatmullClark => {
+                    let mut m = vec![(v, (n - 2.0) / n)];
+                    let w = 1.0 / (n * n);
+                    for &e in edges {
+                        m.push((level.other(e, v), w));
+                    }
+                    for &f in faces {
+                        m.extend(scaled(&face_point(f), w));
+                    }
+                    m
+                }
+                Scheme::Loop => {
+                    let (vw, ew) = if faces.len() == 6 {
+                        (0.625, 0.0625)
+                    } else {
+                        let beta = 0.25 * (std::f64::consts::TAU / n).cos() + 0.375;
+                        let ew = (0.625 - beta * beta) / n;
+                        (1.0 - ew * n, ew)
+                    };
+                    let mut m = vec![(v, vw)];
+                    for &e in edges {
+                        m.push((level.other(e, v), ew));
+                    }
+                    m
+                }
+            }
+        }
+    }
+}
+
+/// Refines `level` once.
+pub(crate) fn step(level: &Level, options: &Options) -> Result<Step, TopologyError> {
+    let scheme = options.scheme;
+    let nf = level.face_count();
+    let ne = level.edges.len();
+    let nv = level.vertex_count;
+    // Child vertex numbering: CC face points, then edge points, then vertex points;
+    // Loop edge points, then vertex points.
+    let face_base = 0usize;
+    let edge_base = if scheme == Scheme::CatmullClark { nf } else { 0 };
+    let vert_base = edge_base + ne;
+    let mut stencil = Stencil::new();
+
+    let face_point = |f: u32| -> Mask {
+        let verts = level.face(f as usize);
+        let w = 1.0 / verts.len() as f64;
+        verts.iter().map(|&v| (v, w)).collect()
+    };
+    if scheme == Scheme::CatmullClark {
+        for f in 0..nf {
+            stencil.push_row(&face_point(f as u32));
+        }
+    }
+
+    // Edge points.
+    for e in 0..ne {
+        let [a, b] = level.edges[e];
+        let s = level.edge_sharpness[e];
+        let faces = level.edge_faces.get(e);
+        let crease: Mask = vec![(a, 0.5), (b, 0.5)];
+        // Sharpness >= 1 is a full crease whatever the method; below 1 a uniform
+        // crease decays to smooth, a Chaikin one only when a child does.
+        let child_crease = s >= 1.0
+            || (options.crease_method == CreaseMethod::Chaikin && s > 0.0 && {
+                let at_a = child_edge_sharpness(options.crease_method, s, &level.incident_sharpness(a));
+                let at_b = child_edge_sharpness(options.crease_method, s, &level.incident_sharpness(b));
+                at_a > 0.0 && at_b > 0.0
+            });
+        if (s > 0.0 && child_crease) || faces.len() != 2 {
+            stencil.push_row(&crease);
+            continue;
+        }
+        let mut smooth: Mask = Vec::new();
+        match scheme {
+            Scheme::CatmullClark => {
+                let tri = |f: u32| level.face(f as usize).len() == 3;
+                let smooth_tris = options.triangle_rule == TriangleRule::Smooth && faces.iter().any(|&f| tri(f));
+                let (vw, fws) = if smooth_tris {
+                    // `TRI_SUB_SMOOTH`: Hbr's weights for edges of triangles.
+                    let fw: Vec<f64> = faces.iter().map(|&f| if tri(f) { 0.470 } else { 0.25 }).collect();
+                    let mean = 0.5 * (fw[0] + fw[1]);
+                    (0.5 * (1.0 - 2.0 * mean), [mean, mean])
+                } else {
+                    (0.25, [0.25, 0.25])
+                };
+                smooth.push((a, vw));
+                smooth.push((b, vw));
+                for (&f, fw) in faces.iter().zip(fws) {
+                    smooth.extend(scaled(&face_point(f), fw));
+                }
+            }
+            Scheme::Loop => {
+                smooth.push((a, 0.375));
+                smooth.push((b, 0.375));
+                for &f in faces {
+                    if let Some(&o) = level.face(f as usize).iter().find(|&&x| x != a && x != b) {
+                        smooth.push((o, 0.125));
+                    }
+                }
+            }
+        }
+        if s > 0.0 {
+            // A crease decaying to smooth: blend by its sharpness.
+            let p = f64::from(s);
+            let mut m: Mask = scaled(&smooth, 1.0 - p).collect();
+            m.extend(scaled(&crease, p));
+            stencil.push_row(&m);
+        } else {
+            stencil.push_row(&smooth);
+        }
+    }
+
+    // Vertex points, and the child sharpness of every edge end.
+    let mut child_vertex_sharpness = vec![0.0f32; vert_base + nv];
+    let mut child_creases: HashMap<(u32, u32), f32> = HashMap::new();
+    for v in 0..nv as u32 {
+        let parent = level.incident_sharpness(v);
+        let pv = level.vertex_sharpness[v as usize];
+        let child: Vec<f32> =
+            parent.iter().map(|&s| child_edge_sharpness(options.crease_method, s, &parent)).collect();
+        let cv = decrement(pv);
+        child_vertex_sharpness[vert_base + v as usize] = cv;
+        let cvert = (vert_base + v as usize) as u32;
+        for (&e, &s) in level.vertex_edges.get(v as usize).iter().zip(&child) {
+            if s > 0.0 {
+                let ce = (edge_base + e as usize) as u32;
+                child_creases.insert((cvert.min(ce), cvert.max(ce)), s);
+            }
+        }
+        let prule = Level::rule(pv, &parent);
+        let mask = vertex_mask(level, scheme, v, prule, &parent, &face_point);
+        let crule = Level::rule(cv, &child);
+        if crule == prule || prule == Rule::Smooth {
+            stencil.push_row(&mask);
+        } else {
+            let w = transition_weight(pv, cv, &parent, &child);
+            let cmask = vertex_mask(level, scheme, v, crule, &child, &face_point);
+            let mut m: Mask = scaled(&mask, w).collect();
+            m.extend(scaled(&cmask, 1.0 - w));
+            stencil.push_row(&m);
+        }
+    }
+
+    // Child faces, winding kept.
+    let mut counts = Vec::new();
+    let mut verts = Vec::new();
+    let mut hole = Vec::new();
+    for f in 0..nf {
+        let fv = level.face(f);
+        let fe = level.face_edge_ids(f);
+        let n = fv.len();
+        let vp = |i: usize| (vert_base + fv[i] as usize) as u32;
+        let ep = |i: usize| (edge_base + fe[i] as usize) as u32;
+        match scheme {
+            Scheme::CatmullClark => {
+                let fp = (face_base + f) as u32;
+                for i in 0..n {
+                    counts.push(4);
+                    verts.extend([vp(i), ep(i), fp, ep((i + n - 1) % n)]);
+                    hole.push(level.hole[f]);
+                }
+            }
+            Scheme::Loop => {
+                for i in 0..3 {
+                    counts.push(3);
+                    verts.extend([vp(i), ep(i), ep((i + 2) % 3)]);
+                    hole.push(level.hole[f]);
+                }
+                counts.push(3);
+                verts.extend([ep(0), ep(1), ep(2)]);
+                hole.push(level.hole[f]);
+            }
+        }
+    }
+    let child = Level::new(vert_base + nv, &counts, verts, hole, &child_creases, child_vertex_sharpness, false)?;
+    Ok(Step { child, stencil })
+}
