@@ -199,7 +199,12 @@ impl Cage {
     ///
     /// # Errors
     /// Lengths that do not add up, indices out of range, NaN sharpness.
-    pub fn set_usd_creases(&mut self, indices: &[i64], lengths: &[i64], sharpnesses: &[f32]) -> Result<(), SurfaceError> {
+    pub fn set_usd_creases(
+        &mut self,
+        indices: &[i64],
+        lengths: &[i64],
+        sharpnesses: &[f32],
+    ) -> Result<(), SurfaceError> {
         let mut lens = Vec::with_capacity(lengths.len());
         let mut total = 0usize;
         for &l in lengths {
@@ -301,12 +306,13 @@ impl Cage {
                 "faceVertexIndices",
                 format!("face {face}: index {index} out of range for {} points", self.vertex_count),
             ),
-            TopologyError::TooFewVertices { face } => {
-                invalid("faceVertexCounts", format!("face {face} has fewer than 3 vertices (or the counts do not add up)"))
+            TopologyError::TooFewVertices { face } => invalid(
+                "faceVertexCounts",
+                format!("face {face} has fewer than 3 vertices (or the counts do not add up)"),
+            ),
+            TopologyError::RepeatedVertex { face } => {
+                SurfaceError::Unsupported(format!("face {face} uses a vertex twice, which subdivision does not define"))
             }
-            TopologyError::RepeatedVertex { face } => SurfaceError::Unsupported(format!(
-                "face {face} uses a vertex twice, which subdivision does not define"
-            )),
         })?;
         let mut level = level;
         if options.boundary == Boundary::EdgeAndCorner {
@@ -387,14 +393,22 @@ impl Surface {
                     vec![limit::Sector {
                         vertex: v,
                         normal: NormalRule::Faces(v),
-                        faces: level.rings[v as usize].as_ref().map(|r| (0..r.faces.len()).collect()).unwrap_or_default(),
+                        faces: level.rings[v as usize]
+                            .as_ref()
+                            .map(|r| (0..r.faces.len()).collect())
+                            .unwrap_or_default(),
                     }]
                 })
                 .collect();
             (refined.clone(), Stencil::new(), Stencil::new(), sectors)
         } else {
             let l = limit::limit(&level, options.scheme);
-            (l.position.compose(&refined, n0), l.tangent1.compose(&refined, n0), l.tangent2.compose(&refined, n0), l.sectors)
+            (
+                l.position.compose(&refined, n0),
+                l.tangent1.compose(&refined, n0),
+                l.tangent2.compose(&refined, n0),
+                l.sectors,
+            )
         };
 
         // Output vertices, and which one each face corner uses.

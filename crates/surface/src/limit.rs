@@ -188,8 +188,8 @@ fn smooth_tangents(level: &Level, scheme: Scheme, v: u32, ring: &Ring) -> (Row, 
                 (vec![4.0, 0.0, -4.0, 0.0], vec![1.0, -1.0, -1.0, 1.0])
             } else {
                 let theta = 2.0 * PI / n as f64;
-                let lambda = 5.0 / 16.0
-                    + (theta.cos() + (theta * 0.5).cos() * (2.0 * (9.0 + theta.cos())).sqrt()) / 16.0;
+                let lambda =
+                    5.0 / 16.0 + (theta.cos() + (theta * 0.5).cos() * (2.0 * (9.0 + theta.cos())).sqrt()) / 16.0;
                 let face_scale = 1.0 / (4.0 * lambda - 1.0);
                 (0..n)
                     .map(|i| {

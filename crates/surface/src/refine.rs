@@ -215,8 +215,7 @@ pub(crate) fn step(level: &Level, options: &Options) -> Result<Step, TopologyErr
     for v in 0..nv as u32 {
         let parent = level.incident_sharpness(v);
         let pv = level.vertex_sharpness[v as usize];
-        let child: Vec<f32> =
-            parent.iter().map(|&s| child_edge_sharpness(options.crease_method, s, &parent)).collect();
+        let child: Vec<f32> = parent.iter().map(|&s| child_edge_sharpness(options.crease_method, s, &parent)).collect();
         let cv = decrement(pv);
         child_vertex_sharpness[vert_base + v as usize] = cv;
         let cvert = (vert_base + v as usize) as u32;

@@ -20,7 +20,7 @@ fn sharpness_decays_as_opensubdiv_does() {
 fn tangent_rows_sum_to_zero() {
     let cage = crate::tests::cube();
     for scheme in [Scheme::CatmullClark] {
-        let s = Surface::new(&cage, &Options { scheme, ..Options::default() }, 2).unwrap();
+        let s = Surface::new(&cage, &Options { scheme, ..Options::default() }, 2).expect("valid input");
         for t in [&s.tangent1, &s.tangent2] {
             assert!(t.rows() > 0);
             for r in 0..t.rows() {

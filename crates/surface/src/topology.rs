@@ -248,7 +248,8 @@ impl Level {
         // A boundary fan starts at the face whose out edge no face enters by.
         let start = steps.iter().position(|s| !steps.iter().any(|t| t.3 == s.2)).unwrap_or(0);
         let boundary = steps.iter().any(|s| !steps.iter().any(|t| t.3 == s.2));
-        let mut ring = Ring { faces: Vec::with_capacity(steps.len()), edges: Vec::with_capacity(steps.len() + 1), boundary };
+        let mut ring =
+            Ring { faces: Vec::with_capacity(steps.len()), edges: Vec::with_capacity(steps.len() + 1), boundary };
         let mut used = vec![false; steps.len()];
         let mut k = start;
         loop {
