@@ -13,7 +13,7 @@ pub struct InfoArgs {
 
 pub fn run(args: &InfoArgs) -> Result<(), String> {
     let frame = args.frame.map(crate::render::check_frame).transpose()?;
-    let options = streak_usd::LoadOptions { frame, camera: None };
+    let options = streak_usd::LoadOptions { frame, ..Default::default() };
     let loaded = streak_usd::load(&args.scene, &options).map_err(|e| e.to_string())?;
     let (scene, r) = (&loaded.scene, &loaded.report);
     println!("scene       {}", args.scene.display());

@@ -64,6 +64,10 @@ pub struct RenderArgs {
     /// With `--level auto`: the longest subtriangle edge, in pixels, at the shading moment.
     #[arg(long, default_value_t = 1.0)]
     pub(crate) shading_rate: f32,
+    /// Most refinement levels of a subdivision surface (refined until its faces are
+    /// about `--shading-rate` pixels).
+    #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u8).range(0..=12))]
+    pub(crate) dice_max: u8,
     /// When undersampled shading happens: open, center, close or a shutter fraction.
     #[arg(long, default_value = "center", value_parser = parse_shade_time)]
     pub(crate) shade_time: ShadeTime,
@@ -120,6 +124,7 @@ impl RenderArgs {
             cache,
             level,
             shading_rate,
+            dice_max,
             shade_time,
             no_motion,
             no_shadows,
@@ -161,6 +166,7 @@ impl RenderArgs {
             }),
         );
         opt("--shading-rate", Some(shading_rate.to_string()));
+        opt("--dice-max", Some(dice_max.to_string()));
         opt(
             "--shade-time",
             Some(match shade_time {
@@ -182,6 +188,16 @@ impl RenderArgs {
             }
         }
         args
+    }
+
+    /// How finely subdivision surfaces are refined for this render.
+    pub(crate) fn dicing(&self) -> streak_usd::Dicing {
+        streak_usd::Dicing {
+            shading_rate: self.shading_rate,
+            max_level: self.dice_max,
+            resolution: self.res,
+            shade_time: f64::from(self.shade_time.fraction()),
+        }
     }
 }
 
@@ -369,12 +385,13 @@ impl Source {
         }
     }
 
-    /// The scene at `frame` (default: the stage's start time code).
-    pub fn load(&self, frame: Option<f64>, camera: Option<&str>) -> Result<Scene, String> {
+    /// The scene at `frame` (default: the stage's start time code), subdivision
+    /// surfaces refined as `dicing` asks.
+    pub fn load(&self, frame: Option<f64>, camera: Option<&str>, dicing: streak_usd::Dicing) -> Result<Scene, String> {
         let frame = frame.map(check_frame).transpose()?;
         match self {
             Self::Usd(stage) => {
-                let options = streak_usd::LoadOptions { frame, camera: camera.map(str::to_owned) };
+                let options = streak_usd::LoadOptions { frame, camera: camera.map(str::to_owned), dicing };
                 stage.load(&options).map(|l| l.scene).map_err(|e| e.to_string())
             }
             Self::Builtin => {
@@ -456,7 +473,7 @@ pub fn run(args: &RenderArgs) -> Result<(), String> {
     let start = Instant::now();
     let source = Source::open(args.scene.as_deref())?;
     let Some(range) = args.frames else {
-        let scene = source.load(args.frame, args.camera.as_deref())?;
+        let scene = source.load(args.frame, args.camera.as_deref(), args.dicing())?;
         render_frame(args, &scene, start, None)?;
         return Ok(());
     };
@@ -492,7 +509,7 @@ pub fn run(args: &RenderArgs) -> Result<(), String> {
     for (k, &frame) in frames.iter().enumerate() {
         let frame_start = if k == 0 { start } else { Instant::now() };
         let scene =
-            source.load(Some(frame as f64), args.camera.as_deref()).map_err(|e| format!("frame {frame}: {e}"))?;
+            source.load(Some(frame as f64), args.camera.as_deref(), args.dicing()).map_err(|e| format!("frame {frame}: {e}"))?;
         let summary =
             render_frame(args, &scene, frame_start, Some(&multi)).map_err(|e| format!("frame {frame}: {e}"))?;
         if let Some(line) = summary {

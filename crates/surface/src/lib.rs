@@ -8,9 +8,10 @@
 //! the limit surface. Refinement is linear in the control points: every refined
 //! point is a fixed weighted sum of control points that depends on the topology
 //! and the sharpness alone. So a [`Surface`] is built once from the topology, as
-//! sparse [`Stencil`] tables, and [`Surface::evaluate`] applies them to any number
-//! of time samples of the points (and [`Surface::vertex_stencil`] to any per-vertex
-//! primvar).
+//! sparse [`Stencil`] tables (one per level, and the limit masks on the finest),
+//! and [`Surface::evaluate`] applies them to any number of time samples of the
+//! points ([`Surface::limit_values`] to velocities, [`Surface::refine_values`] to
+//! per-vertex primvars).
 //!
 //! # Rules (OpenSubdiv 3, `opensubdiv/sdc`)
 //!
@@ -80,7 +81,7 @@ mod topology;
 pub use stencil::Stencil;
 pub use topology::INFINITELY_SHARP;
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use limit::NormalRule;
 use std::collections::HashMap;
 use topology::{Level, TopologyError};
@@ -342,14 +343,20 @@ impl Cage {
     }
 }
 
-/// A control mesh refined and projected to its limit surface: stencils from the
-/// control points to every output vertex, and the output triangles.
+/// A control mesh refined and projected to its limit surface: one stencil per level
+/// (each level's vertices from the previous level's), limit stencils on the finest
+/// level, and the output triangles.
+///
+/// The chain is applied level by level rather than composed into one matrix from
+/// the control points: a composed row reads the whole support of its limit point
+/// (some 25 control points), a level's row about 9, so the chain is both cheaper
+/// to build and cheaper to apply to each time sample.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Surface {
     levels: u8,
-    /// Control points -> finest-level vertices (not projected).
-    refined: Stencil,
-    /// Control points -> limit positions of the finest-level vertices.
+    /// Level `k` from level `k - 1` (level 0: the control points).
+    steps: Vec<Stencil>,
+    /// Finest-level vertices -> their limit positions.
     position: Stencil,
     tangent1: Stencil,
     tangent2: Stencil,
@@ -379,12 +386,12 @@ impl Surface {
             return Err(SurfaceError::Unsupported("Loop subdivision needs a mesh of triangles".into()));
         }
         let n0 = cage.vertex_count;
-        let mut refined = Stencil::identity(n0);
+        let mut steps = Vec::with_capacity(usize::from(levels));
         for _ in 0..levels {
             let step = refine::step(&level, options).map_err(|e| {
                 SurfaceError::Unsupported(format!("refinement produced an invalid level ({e:?}), a bug"))
             })?;
-            refined = step.stencil.compose(&refined, n0);
+            steps.push(step.stencil);
             level = step.child;
         }
         let (position, tangent1, tangent2, sectors) = if levels == 0 {
@@ -400,15 +407,10 @@ impl Surface {
                     }]
                 })
                 .collect();
-            (refined.clone(), Stencil::new(), Stencil::new(), sectors)
+            (Stencil::identity(n0), Stencil::new(), Stencil::new(), sectors)
         } else {
             let l = limit::limit(&level, options.scheme);
-            (
-                l.position.compose(&refined, n0),
-                l.tangent1.compose(&refined, n0),
-                l.tangent2.compose(&refined, n0),
-                l.sectors,
-            )
+            (l.position, l.tangent1, l.tangent2, l.sectors)
         };
 
         // Output vertices, and which one each face corner uses.
@@ -479,7 +481,7 @@ impl Surface {
             .collect();
         let surface = Self {
             levels,
-            refined,
+            steps,
             position,
             tangent1,
             tangent2,
@@ -518,18 +520,34 @@ impl Surface {
         (&self.final_counts, &self.final_indices)
     }
 
-    /// Control points -> limit positions of the finest-level vertices.
+    /// The refinement stencils, one per level: level `k`'s vertices from level
+    /// `k - 1`'s (level 0 being the control points).
+    #[must_use]
+    pub fn level_stencils(&self) -> &[Stencil] {
+        &self.steps
+    }
+
+    /// Finest-level vertices -> their limit positions.
     #[must_use]
     pub fn limit_stencil(&self) -> &Stencil {
         &self.position
     }
 
-    /// Control points -> finest-level vertices, before the limit projection: for
-    /// per-vertex primvars (take output vertex `o`'s row from
-    /// [`Surface::finest_vertex`]).
+    /// Per-control-vertex `values` refined to the finest level (not projected to
+    /// the limit), per output vertex: for per-vertex primvars such as colours.
     #[must_use]
-    pub fn vertex_stencil(&self) -> &Stencil {
-        &self.refined
+    pub fn refine_values(&self, values: &[Vec3]) -> Vec<Vec3> {
+        let finest = self.finest(values);
+        self.outputs.iter().map(|(v, _)| finest.get(*v as usize).map_or(Vec3::ZERO, |p| p.as_vec3())).collect()
+    }
+
+    /// `values` through every level, in `f64`.
+    fn finest(&self, values: &[Vec3]) -> Vec<DVec3> {
+        let mut data: Vec<DVec3> = values.iter().map(|v| v.as_dvec3()).collect();
+        for step in &self.steps {
+            data = step.apply_f64(&data);
+        }
+        data
     }
 
     /// The finest-level vertex of output vertex `o`.
@@ -544,13 +562,24 @@ impl Surface {
         self.control_outputs.get(v).copied().flatten().map(|o| o as usize)
     }
 
+    /// The limit stencil applied to per-control-vertex `values`, per output vertex:
+    /// limit positions alone, or the limit of any linear quantity such as point
+    /// velocities (the limit position is linear in the control points, so its
+    /// velocity is the same stencil applied to their velocities).
+    #[must_use]
+    pub fn limit_values(&self, values: &[Vec3]) -> Vec<Vec3> {
+        let limit = self.position.apply_f64(&self.finest(values));
+        self.outputs.iter().map(|(v, _)| limit.get(*v as usize).map_or(Vec3::ZERO, |p| p.as_vec3())).collect()
+    }
+
     /// Limit positions and unit normals of every output vertex for one set of
     /// control points (missing points count as the origin).
     #[must_use]
     pub fn evaluate(&self, control: &[Vec3]) -> (Vec<Vec3>, Vec<Vec3>) {
-        let limit = self.position.apply(control);
-        let t1 = self.tangent1.apply(control);
-        let t2 = self.tangent2.apply(control);
+        let finest = self.finest(control);
+        let limit: Vec<Vec3> = self.position.apply_f64(&finest).iter().map(|p| p.as_vec3()).collect();
+        let t1 = self.tangent1.apply_f64(&finest);
+        let t2 = self.tangent2.apply_f64(&finest);
         let at = |i: u32| limit.get(i as usize).copied().unwrap_or(Vec3::ZERO);
         let mut positions = Vec::with_capacity(self.outputs.len());
         let mut normals = Vec::with_capacity(self.outputs.len());
@@ -559,7 +588,7 @@ impl Surface {
             let n = match rule {
                 NormalRule::Tangents(r) => {
                     let (a, b) = (t1.get(*r as usize), t2.get(*r as usize));
-                    a.zip(b).map(|(a, b)| a.cross(*b)).unwrap_or(Vec3::ZERO)
+                    a.zip(b).map_or(Vec3::ZERO, |(a, b)| a.cross(*b).as_vec3())
                 }
                 NormalRule::Fan { center, ring } => {
                     let c = at(*center);

@@ -64,15 +64,23 @@ impl Stencil {
     /// Every output for `input` (indices past its end count as the origin).
     #[must_use]
     pub fn apply(&self, input: &[Vec3]) -> Vec<Vec3> {
-        (0..self.rows())
-            .map(|r| {
+        let input: Vec<DVec3> = input.iter().map(|p| p.as_dvec3()).collect();
+        self.apply_f64(&input).iter().map(|p| p.as_vec3()).collect()
+    }
+
+    /// [`Stencil::apply`] in double precision.
+    #[must_use]
+    pub fn apply_f64(&self, input: &[DVec3]) -> Vec<DVec3> {
+        self.offsets
+            .windows(2)
+            .map(|w| {
                 let mut sum = DVec3::ZERO;
-                for (i, w) in self.row(r) {
+                for (&i, &weight) in self.indices[w[0]..w[1]].iter().zip(&self.weights[w[0]..w[1]]) {
                     if let Some(p) = input.get(i as usize) {
-                        sum += p.as_dvec3() * w;
+                        sum += *p * weight;
                     }
                 }
-                sum.as_vec3()
+                sum
             })
             .collect()
     }

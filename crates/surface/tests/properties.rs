@@ -133,8 +133,9 @@ proptest! {
             prop_assert_eq!(fc.len(), base_faces * faces_per_level.pow(u32::from(levels)));
         }
 
-        // Rows of the refinement and limit stencils sum to one.
-        for stencil in [s.vertex_stencil(), s.limit_stencil()] {
+        // Rows of every level's stencil and of the limit stencil sum to one.
+        prop_assert_eq!(s.level_stencils().len(), usize::from(levels));
+        for stencil in s.level_stencils().iter().chain([s.limit_stencil()]) {
             for r in 0..stencil.rows() {
                 let sum: f64 = stencil.row(r).map(|(_, w)| w).sum();
                 prop_assert!((sum - 1.0).abs() < 1e-9, "row {} sums to {}", r, sum);

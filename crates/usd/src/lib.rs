@@ -16,8 +16,23 @@
 //!   three vertices skipped (with a warning), `orientation = "leftHanded"` flips the
 //!   winding. `normals` / `primvars:normals` with vertex or varying interpolation are
 //!   used as authored; otherwise (faceVarying, uniform, missing) smooth normals are
-//!   computed with [`streak_scene::vertex_normals`]. Subdivision surfaces are drawn as
-//!   their control mesh (a warning).
+//!   computed with [`streak_scene::vertex_normals`].
+//! - **Subdivision surfaces**: `subdivisionScheme` `catmullClark` (the fallback) and
+//!   `loop` meshes are refined by `streak-surface` with OpenSubdiv's rules, from
+//!   `creaseIndices` / `creaseLengths` / `creaseSharpnesses`, `cornerIndices` /
+//!   `cornerSharpnesses`, `holeIndices`, `interpolateBoundary` and
+//!   `triangleSubdivisionRule`, and drawn as their limit surface with limit normals
+//!   (authored normals do not apply to them, as in UsdGeomMesh). Each mesh is
+//!   refined uniformly, once per frame: enough levels that its longest control edge,
+//!   halved per level, is at most [`Dicing::shading_rate`] pixels at the shading
+//!   moment, at most [`Dicing::max_level`] levels and at most 2^21 faces (a
+//!   warning). The refinement is a fixed linear map of the control points, applied
+//!   to every time sample (and to velocities and accelerations). `bilinear` meshes
+//!   are drawn as their control mesh (a warning); `faceVaryingLinearInterpolation`
+//!   is checked but has no effect, as no face-varying primvar is carried through
+//!   refinement. A mesh the rules do not define (Loop on faces that are not
+//!   triangles, a face using a vertex twice) is drawn as its control mesh with a
+//!   warning.
 //! - **BasisCurves**: `points` (time samples), `curveVertexCounts`, `widths`
 //!   (constant, per curve or per point; 0.01 with a warning when missing), turned into
 //!   camera-facing ribbons ([`streak_scene::Curves::to_ribbons`]) facing the chosen
@@ -141,6 +156,7 @@ mod crate_check;
 mod error;
 mod material;
 mod reader;
+mod subdivision;
 mod values;
 mod xform;
 
@@ -156,6 +172,29 @@ pub struct LoadOptions {
     /// Prim path of the camera to render through; default: the RenderSettings
     /// camera, else the first camera, else none.
     pub camera: Option<String>,
+    /// How finely subdivision surfaces are refined.
+    pub dicing: Dicing,
+}
+
+/// How finely subdivision surfaces are refined: until faces are about
+/// `shading_rate` pixels on screen at the shading moment, through the chosen camera.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dicing {
+    /// Pixels a refined face's edges may span (`--shading-rate`, default 1).
+    pub shading_rate: f32,
+    /// Most refinement levels (`--dice-max`, default 6: a quad becomes 4096).
+    pub max_level: u8,
+    /// The image the pixels are counted in; default: the RenderSettings
+    /// resolution, else 640x480.
+    pub resolution: Option<[u32; 2]>,
+    /// The shading moment as a shutter fraction (`--shade-time`, default 0.5).
+    pub shade_time: f64,
+}
+
+impl Default for Dicing {
+    fn default() -> Self {
+        Self { shading_rate: 1.0, max_level: 6, resolution: None, shade_time: 0.5 }
+    }
 }
 
 /// A loaded scene and what was found on the way.

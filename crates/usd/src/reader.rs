@@ -3,7 +3,7 @@
 use crate::attr::{Attr, Ctx};
 use crate::material::Materials;
 use crate::xform::local_ops;
-use crate::{LoadOptions, LoadReport, Loaded, UsdError, values};
+use crate::{LoadOptions, LoadReport, Loaded, UsdError, subdivision, values};
 use glam::{DVec3, Vec3};
 use openusd::sdf::{self, Value};
 use openusd::usd::{Prim, PrimPredicate, Stage};
@@ -11,6 +11,7 @@ use std::collections::HashMap;
 use streak_scene::{
     Camera, ConformPolicy, Curves, Light, Mesh, PointSamples, ProjectionMode, Scene, SceneError, vertex_normals,
 };
+use streak_surface::{Cage, Options as SurfaceOptions, Scheme};
 use streak_trajectory::{AnimatedOp, AnimatedTransform, XformOp};
 
 /// Gprim and light types streak does not draw; each instance is reported once.
@@ -139,6 +140,7 @@ impl Reader<'_> {
 
         let mut inherited: HashMap<sdf::Path, Inherited> = HashMap::new();
         let mut meshes = Vec::new();
+        let mut subdivided = Vec::new();
         let mut curves = Vec::new();
         let mut cameras: Vec<sdf::Path> = Vec::new();
         let mut lights = Vec::new();
@@ -164,7 +166,10 @@ impl Reader<'_> {
                 "RenderSettings" => settings.push(path.clone()),
                 _ if state.hidden => {}
                 "Mesh" => {
-                    if let Some(mesh) = self.mesh(&prim, path, state)? {
+                    if let Some((mesh, cage)) = self.mesh(&prim, path, state)? {
+                        if let Some((cage, options)) = cage {
+                            subdivided.push(subdivision::Pending { mesh: meshes.len(), cage, options });
+                        }
                         meshes.push(mesh);
                     }
                 }
@@ -260,6 +265,8 @@ impl Reader<'_> {
             aspect_ratio_conform_policy: conform,
             pixel_aspect_ratio,
         };
+        subdivision::refine(&mut scene, subdivided, &options.dicing, &mut self.warnings)
+            .map_err(|e| self.ctx.invalid(&e.prim, "points", e.message))?;
         let mesh_count = scene.meshes.len();
         let curve_segments: usize = curves
             .iter()
@@ -450,7 +457,14 @@ impl Reader<'_> {
         attr.convert_at(self.frame, "an int array", values::int_array)
     }
 
-    fn mesh(&mut self, prim: &Prim, path: &sdf::Path, state: Inherited) -> Result<Option<Mesh>, UsdError> {
+    /// The mesh (its control mesh when it is a subdivision surface, with the cage to
+    /// refine once the camera is known).
+    fn mesh(
+        &mut self,
+        prim: &Prim,
+        path: &sdf::Path,
+        state: Inherited,
+    ) -> Result<Option<(Mesh, Option<(Cage, SurfaceOptions)>)>, UsdError> {
         let p = path.as_str();
         let ctx = self.ctx.clone();
         let points_attr = Attr::new(&ctx, prim, p, "points");
@@ -514,9 +528,19 @@ impl Reader<'_> {
         let normals = self.normals(prim, p, &points, &triangles)?;
         let scheme = Attr::new(&ctx, prim, p, "subdivisionScheme").at(self.frame)?;
         let scheme = scheme.as_ref().and_then(values::token).unwrap_or("catmullClark");
-        if scheme != "none" {
-            self.warnings.push(format!("{p}: subdivisionScheme {scheme} is not supported; drawing the control mesh"));
-        }
+        let surface_scheme = match scheme {
+            "catmullClark" => Some(Scheme::CatmullClark),
+            "loop" => Some(Scheme::Loop),
+            "none" => None,
+            _ => {
+                self.warnings.push(format!("{p}: subdivisionScheme {scheme} is not supported; drawing the control mesh"));
+                None
+            }
+        };
+        let cage = match surface_scheme {
+            Some(s) => Some(subdivision::cage(&ctx, prim, p, self.frame, s, &counts, &indices, &holes, n, left_handed)?),
+            None => None,
+        };
         for child in prim.children().map_err(|e| ctx.usd(p, "children", &e))? {
             let is_subset = child.type_name().ok().flatten().is_some_and(|t| t.as_str() == "GeomSubset");
             if is_subset && !child.relationship("material:binding").targets().unwrap_or_default().is_empty() {
@@ -529,7 +553,7 @@ impl Reader<'_> {
         }
         let material = self.materials.bound(&ctx, self.stage, path, self.frame, false, &mut self.warnings)?;
         let world_from_object = self.world_of(path)?;
-        Ok(Some(Mesh {
+        let mesh = Mesh {
             path: p.to_owned(),
             points,
             normals: Some(normals),
@@ -538,7 +562,8 @@ impl Reader<'_> {
             triangles,
             material,
             blur_scale: state.blur_scale,
-        }))
+        };
+        Ok(Some((mesh, cage)))
     }
 
     /// Authored per-point normals, else smooth normals computed from the triangles.

@@ -70,7 +70,7 @@ fn usdz_packages_load_with_their_animation() {
 #[test]
 fn animated_cube_translates_over_a_hundred_frames() {
     let Some(file) = asset("test_assets/_common/animated_cube_translation.usda") else { return };
-    let Loaded { scene, report } = open(&file, &LoadOptions { frame: Some(50.0), camera: None });
+    let Loaded { scene, report } = open(&file, &LoadOptions { frame: Some(50.0), ..LoadOptions::default() });
     assert_eq!(report.time_samples, 2);
     assert_eq!(scene.frame, 50.0);
     let cube = &scene.meshes[0];

@@ -286,7 +286,7 @@ fn features_camera_choice() {
     assert_eq!(default.report.cameras, ["/World/CamA", "/World/CamB"]);
     assert_eq!(default.scene.camera.as_ref().map(|c| c.path.as_str()), Some("/World/CamA"));
 
-    let b = open_with("features.usda", &LoadOptions { camera: Some("/World/CamB".into()), frame: Some(5.0) });
+    let b = open_with("features.usda", &LoadOptions { camera: Some("/World/CamB".into()), frame: Some(5.0), ..LoadOptions::default() });
     let cam = b.scene.camera.as_ref().expect("CamB");
     assert_eq!(
         (cam.path.as_str(), cam.focal_length, cam.shutter_open, cam.shutter_close),
@@ -302,7 +302,7 @@ fn features_camera_choice() {
         ("/World/Topology", "features.usda: /World/Topology: is a Mesh, not a Camera"),
         ("camera", "features.usda: camera: no such prim"),
     ] {
-        let options = LoadOptions { camera: Some(path.into()), frame: None };
+        let options = LoadOptions { camera: Some(path.into()), ..LoadOptions::default() };
         let e = load(&fixture("features.usda"), &options).expect_err("not a camera");
         assert!(matches!(e, UsdError::Camera { .. }), "{e:?}");
         assert!(e.to_string().contains(expected), "{e}");

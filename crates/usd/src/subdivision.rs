@@ -1,0 +1,235 @@
+//! Subdivision surfaces: a Mesh whose `subdivisionScheme` is `catmullClark` (the
+//! schema default) or `loop` becomes a [`streak_surface::Cage`] with its creases,
+//! corners, holes and boundary rule, and, once the camera is known, is refined
+//! ([`streak_surface::Surface`]) as finely as [`Dicing`] asks on screen and drawn as
+//! its limit surface with limit normals.
+
+use crate::attr::{Attr, Ctx};
+use crate::{Dicing, UsdError, values};
+use glam::Vec3;
+use openusd::usd::Prim;
+use streak_scene::{PointSamples, Scene};
+use streak_surface::{Boundary, Cage, Options, Scheme, Surface, SurfaceError, TriangleRule};
+
+/// The most faces one mesh is refined to (about 4 M triangles), whatever the
+/// shading rate and `--dice-max` ask.
+pub const MAX_REFINED_FACES: usize = 1 << 21;
+
+/// A control mesh waiting for the camera.
+pub(crate) struct Pending {
+    /// Index into the scene's meshes.
+    pub mesh: usize,
+    pub cage: Cage,
+    pub options: Options,
+}
+
+/// `faceVaryingLinearInterpolation` tokens (UsdGeomMesh); streak carries no
+/// face-varying primvars through refinement, so the value is checked, not used.
+const FACE_VARYING_TOKENS: &[&str] = &["none", "cornersOnly", "cornersPlus1", "cornersPlus2", "boundaries", "all"];
+
+/// The cage of a subdivision mesh: `counts` and `indices` as authored (already
+/// checked by the triangulation), faces of fewer than three vertices left out.
+#[allow(clippy::too_many_arguments, reason = "the mesh's already-read arrays, passed once")]
+pub(crate) fn cage(
+    ctx: &Ctx,
+    prim: &Prim,
+    p: &str,
+    frame: f64,
+    scheme: Scheme,
+    counts: &[i64],
+    indices: &[i64],
+    holes: &[i64],
+    point_count: usize,
+    left_handed: bool,
+) -> Result<(Cage, Options), UsdError> {
+    let token = |name: &str, default: &str, allowed: &[&str]| -> Result<String, UsdError> {
+        let attr = Attr::new(ctx, prim, p, name);
+        match attr.at(frame)? {
+            None => Ok(default.to_owned()),
+            Some(v) => match values::token(&v) {
+                Some(t) if allowed.contains(&t) => Ok(t.to_owned()),
+                _ => Err(attr.invalid(format!("expected one of {}", allowed.join(", ")))),
+            },
+        }
+    };
+    let boundary = match token("interpolateBoundary", "edgeAndCorner", &["none", "edgeOnly", "edgeAndCorner"])?.as_str() {
+        "none" => Boundary::None,
+        "edgeOnly" => Boundary::EdgeOnly,
+        _ => Boundary::EdgeAndCorner,
+    };
+    let triangle_rule = match token("triangleSubdivisionRule", "catmullClark", &["catmullClark", "smooth"])?.as_str() {
+        "smooth" => TriangleRule::Smooth,
+        _ => TriangleRule::CatmullClark,
+    };
+    token("faceVaryingLinearInterpolation", "cornersPlus1", FACE_VARYING_TOKENS)?;
+
+    let mut cage = Cage { vertex_count: point_count, ..Cage::default() };
+    let mut face_of = Vec::with_capacity(counts.len());
+    let mut start = 0usize;
+    for &c in counts {
+        let c = usize::try_from(c).unwrap_or(0);
+        let face = indices.get(start..start + c).unwrap_or(&[]);
+        start += c;
+        if c < 3 {
+            face_of.push(None);
+            continue;
+        }
+        face_of.push(Some(cage.face_counts.len() as u32));
+        cage.face_counts.push(c as u32);
+        let mut verts: Vec<u32> = face.iter().map(|&i| u32::try_from(i).unwrap_or(u32::MAX)).collect();
+        if left_handed {
+            verts.reverse();
+        }
+        cage.face_indices.extend(verts);
+    }
+    cage.holes = holes.iter().filter_map(|&h| usize::try_from(h).ok().and_then(|h| face_of.get(h).copied().flatten())).collect();
+
+    let ints = |name: &str| Attr::new(ctx, prim, p, name).convert_at(frame, "an int array", values::int_array);
+    let floats = |name: &str| Attr::new(ctx, prim, p, name).convert_at(frame, "a float array", values::float_array);
+    let named = |e: SurfaceError| match e {
+        SurfaceError::Invalid { attribute, message } => ctx.invalid(p, attribute, message),
+        other => ctx.unsupported(p, other.to_string()),
+    };
+    let crease_indices = ints("creaseIndices")?.unwrap_or_default();
+    if !crease_indices.is_empty() {
+        let lengths = ints("creaseLengths")?.unwrap_or_default();
+        let sharpnesses = floats("creaseSharpnesses")?.unwrap_or_default();
+        cage.set_usd_creases(&crease_indices, &lengths, &sharpnesses).map_err(named)?;
+    }
+    let corner_indices = ints("cornerIndices")?.unwrap_or_default();
+    if !corner_indices.is_empty() {
+        let sharpnesses = floats("cornerSharpnesses")?.unwrap_or_default();
+        cage.set_usd_corners(&corner_indices, &sharpnesses).map_err(named)?;
+    }
+    Ok((cage, Options { scheme, boundary, triangle_rule, ..Options::default() }))
+}
+
+/// Refinement levels for a mesh whose longest control edge is `edge_pixels` long
+/// on screen: each level halves the edges, until they are at most `rate` pixels,
+/// at most `max_level`, and no more faces than [`MAX_REFINED_FACES`].
+#[must_use]
+pub(crate) fn levels(edge_pixels: f32, rate: f32, max_level: u8, cage: &Cage, scheme: Scheme) -> (u8, bool) {
+    let wanted = if edge_pixels.is_finite() && edge_pixels > rate {
+        (edge_pixels / rate).log2().ceil().min(f32::from(u8::MAX)) as u8
+    } else if edge_pixels.is_finite() {
+        0
+    } else {
+        u8::MAX
+    };
+    let mut level = wanted.min(max_level);
+    let faces_at = |l: u8| -> usize {
+        let base = match scheme {
+            // The first level splits an n-gon into n quads.
+            Scheme::CatmullClark if l > 0 => cage.face_indices.len(),
+            _ => cage.face_counts.len(),
+        };
+        let growth = match scheme {
+            Scheme::CatmullClark => l.saturating_sub(1),
+            Scheme::Loop => l,
+        };
+        base.saturating_mul(1usize.checked_shl(2 * u32::from(growth)).unwrap_or(usize::MAX))
+    };
+    let mut budgeted = false;
+    while level > 0 && faces_at(level) > MAX_REFINED_FACES {
+        level -= 1;
+        budgeted = true;
+    }
+    (level, budgeted)
+}
+
+/// Refines every pending mesh of `scene` for its camera (else the framing camera).
+pub(crate) fn refine(
+    scene: &mut Scene,
+    pending: Vec<Pending>,
+    dicing: &Dicing,
+    warnings: &mut Vec<String>,
+) -> Result<(), SurfaceRefineError> {
+    if pending.is_empty() {
+        return Ok(());
+    }
+    let camera = scene.camera.clone().unwrap_or_else(|| scene.framing_camera());
+    let [w, h] = dicing.resolution.or(scene.resolution).unwrap_or([640, 480]);
+    let projection = streak_raster::Projection::from_lens(
+        w,
+        h,
+        &camera.lens(),
+        scene.aspect_ratio_conform_policy,
+        scene.pixel_aspect_ratio,
+    );
+    let shade_time = dicing.shade_time.clamp(0.0, 1.0);
+    let time = if scene.motion_blur { camera.shutter_time(scene.frame, shade_time) } else { scene.frame };
+    let camera_from_world = camera.world_from_camera.eval(time).inverse();
+    let rate = if dicing.shading_rate.is_finite() && dicing.shading_rate > 0.0 { dicing.shading_rate } else { 1.0 };
+    for Pending { mesh, cage, options } in pending {
+        let Some(mesh) = scene.meshes.get_mut(mesh) else { continue };
+        // The longest control edge on screen at the shading moment (an edge behind
+        // the camera counts as at the near plane).
+        let edge_pixels = match &projection {
+            Some(projection) => {
+                let m = camera_from_world * mesh.world_from_object.eval(time);
+                let points: Vec<Vec3> = mesh.points.eval_all(time).iter().map(|&q| m.transform_point3(q)).collect();
+                let near = projection.depth_range()[0];
+                let mut longest = 0.0f32;
+                let mut start = 0usize;
+                for &c in &cage.face_counts {
+                    let face = cage.face_indices.get(start..start + c as usize).unwrap_or(&[]);
+                    start += c as usize;
+                    for (k, &a) in face.iter().enumerate() {
+                        let b = face[(k + 1) % face.len()];
+                        let (Some(&pa), Some(&pb)) = (points.get(a as usize), points.get(b as usize)) else { continue };
+                        let depth = (-pa.z).min(-pb.z).max(near);
+                        longest = longest.max(pa.distance(pb) * projection.pixels_per_unit(depth));
+                    }
+                }
+                longest
+            }
+            None => f32::INFINITY,
+        };
+        let (levels, budgeted) = levels(edge_pixels, rate, dicing.max_level, &cage, options.scheme);
+        if budgeted {
+            warnings.push(format!(
+                "{}: refined to {levels} levels only, the most that stays within {MAX_REFINED_FACES} faces",
+                mesh.path
+            ));
+        }
+        let surface = match Surface::new(&cage, &options, levels) {
+            Ok(s) => s,
+            Err(e) => {
+                warnings.push(format!("{}: {e}; drawing the control mesh", mesh.path));
+                continue;
+            }
+        };
+        let points = &mesh.points;
+        let times = points.times().to_vec();
+        let (mut positions, mut normals) = (Vec::with_capacity(times.len()), Vec::with_capacity(times.len()));
+        for k in 0..times.len() {
+            let (p, n) = surface.evaluate(points.sample(k));
+            positions.push(p);
+            normals.push(n);
+        }
+        let error = |e: streak_trajectory::TrajectoryError| SurfaceRefineError { prim: mesh.path.clone(), message: e.to_string() };
+        let refined = match points.velocities() {
+            Some(v) => {
+                let accelerations = points.accelerations().map(|a| surface.limit_values(a));
+                let p = positions.first().cloned().unwrap_or_default();
+                PointSamples::with_velocities(times[0], p, surface.limit_values(v), accelerations, points.time_codes_per_second())
+                    .map_err(error)?
+            }
+            None => PointSamples::new(times.clone(), positions).map_err(error)?,
+        };
+        let normals = if points.velocities().is_some() { normals.into_iter().take(1).collect() } else { normals };
+        let normal_times = if points.velocities().is_some() { vec![times[0]] } else { times };
+        mesh.normals = Some(PointSamples::new(normal_times, normals).map_err(error)?);
+        mesh.points = refined;
+        mesh.triangles = surface.triangles().to_vec();
+    }
+    Ok(())
+}
+
+/// A refined mesh whose points the trajectory rejects (cannot happen for finite
+/// control points; reported rather than unwrapped).
+#[derive(Debug)]
+pub(crate) struct SurfaceRefineError {
+    pub prim: String,
+    pub message: String,
+}
