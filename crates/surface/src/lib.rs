@@ -394,6 +394,7 @@ impl Surface {
             steps.push(step.stencil);
             level = step.child;
         }
+        level.compute_rings();
         let (position, tangent1, tangent2, sectors) = if levels == 0 {
             let sectors = (0..level.vertex_count as u32)
                 .map(|v| {

@@ -91,7 +91,7 @@ fn vertex_mask(
         }
         Rule::Smooth => {
             let faces = level.vertex_faces.get(v as usize);
-            let interior = level.rings[v as usize].as_ref().is_some_and(|r| !r.boundary);
+            let interior = level.is_interior(v);
             if !interior || faces.len() != edges.len() || faces.len() < 2 {
                 return vec![(v, 1.0)];
             }

@@ -76,7 +76,9 @@ pub(crate) struct Level {
     pub vertex_faces: Lists,
     pub vertex_edges: Lists,
     pub vertex_sharpness: Vec<f32>,
-    /// `None` for non-manifold vertices.
+    /// `None` for non-manifold vertices; computed on the base level (to find them)
+    /// and by [`Level::compute_rings`] on the finest (for the limit masks), empty
+    /// on the levels between.
     pub rings: Vec<Option<Ring>>,
 }
 
@@ -193,8 +195,8 @@ impl Level {
         };
         level.hole.resize(face_counts.len(), false);
         level.vertex_sharpness.resize(vertex_count, 0.0);
-        level.rings = (0..vertex_count).map(|v| level.ring(v as u32)).collect();
         if base {
+            level.compute_rings();
             for v in 0..vertex_count {
                 if level.rings[v].is_none() && !level.vertex_faces.get(v).is_empty() {
                     level.vertex_sharpness[v] = INFINITELY_SHARP;
@@ -202,6 +204,26 @@ impl Level {
             }
         }
         Ok(level)
+    }
+
+    /// The ordered one-ring of every vertex.
+    pub fn compute_rings(&mut self) {
+        if self.rings.len() != self.vertex_count {
+            self.rings = (0..self.vertex_count).map(|v| self.ring(v as u32)).collect();
+        }
+    }
+
+    /// Whether `v` is a manifold interior vertex: from its ring when rings are
+    /// computed, else from its counts (between the base and the finest level only
+    /// children of manifold vertices can be smooth, and for them the counts decide).
+    pub fn is_interior(&self, v: u32) -> bool {
+        if let Some(ring) = self.rings.get(v as usize) {
+            return ring.as_ref().is_some_and(|r| !r.boundary);
+        }
+        let edges = self.vertex_edges.get(v as usize);
+        edges.len() == self.vertex_faces.get(v as usize).len()
+            && edges.len() >= 2
+            && edges.iter().all(|&e| self.edge_faces.get(e as usize).len() == 2)
     }
 
     pub fn face_count(&self) -> usize {

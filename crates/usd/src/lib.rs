@@ -25,7 +25,7 @@
 //!   (authored normals do not apply to them, as in UsdGeomMesh). Each mesh is
 //!   refined uniformly, once per frame: enough levels that its longest control edge,
 //!   halved per level, is at most [`Dicing::shading_rate`] pixels at the shading
-//!   moment, at most [`Dicing::max_level`] levels and at most 2^21 faces (a
+//!   moment, at most [`Dicing::max_level`] levels and at most 2^19 faces (a
 //!   warning). The refinement is a fixed linear map of the control points, applied
 //!   to every time sample (and to velocities and accelerations). `bilinear` meshes
 //!   are drawn as their control mesh (a warning); `faceVaryingLinearInterpolation`
@@ -130,6 +130,7 @@
 //!     point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]
 //!     int[] faceVertexCounts = [3]
 //!     int[] faceVertexIndices = [0, 1, 2]
+//!     uniform token subdivisionScheme = "none"
 //!     double3 xformOp:translate.timeSamples = { 0: (0, 0, 0), 2: (2, 0, 0) }
 //!     uniform token[] xformOpOrder = ["xformOp:translate"]
 //! }

@@ -11,7 +11,7 @@ use std::collections::HashMap;
 use streak_scene::{
     Camera, ConformPolicy, Curves, Light, Mesh, PointSamples, ProjectionMode, Scene, SceneError, vertex_normals,
 };
-use streak_surface::{Cage, Options as SurfaceOptions, Scheme};
+use streak_surface::Scheme;
 use streak_trajectory::{AnimatedOp, AnimatedTransform, XformOp};
 
 /// Gprim and light types streak does not draw; each instance is reported once.
@@ -464,7 +464,7 @@ impl Reader<'_> {
         prim: &Prim,
         path: &sdf::Path,
         state: Inherited,
-    ) -> Result<Option<(Mesh, Option<(Cage, SurfaceOptions)>)>, UsdError> {
+    ) -> Result<Option<(Mesh, Option<subdivision::Tagged>)>, UsdError> {
         let p = path.as_str();
         let ctx = self.ctx.clone();
         let points_attr = Attr::new(&ctx, prim, p, "points");
@@ -533,12 +533,15 @@ impl Reader<'_> {
             "loop" => Some(Scheme::Loop),
             "none" => None,
             _ => {
-                self.warnings.push(format!("{p}: subdivisionScheme {scheme} is not supported; drawing the control mesh"));
+                self.warnings
+                    .push(format!("{p}: subdivisionScheme {scheme} is not supported; drawing the control mesh"));
                 None
             }
         };
         let cage = match surface_scheme {
-            Some(s) => Some(subdivision::cage(&ctx, prim, p, self.frame, s, &counts, &indices, &holes, n, left_handed)?),
+            Some(s) => {
+                Some(subdivision::cage(&ctx, prim, p, self.frame, s, &counts, &indices, &holes, n, left_handed)?)
+            }
             None => None,
         };
         for child in prim.children().map_err(|e| ctx.usd(p, "children", &e))? {

@@ -11,9 +11,12 @@ use openusd::usd::Prim;
 use streak_scene::{PointSamples, Scene};
 use streak_surface::{Boundary, Cage, Options, Scheme, Surface, SurfaceError, TriangleRule};
 
-/// The most faces one mesh is refined to (about 4 M triangles), whatever the
+/// The most faces one mesh is refined to (about a million triangles), whatever the
 /// shading rate and `--dice-max` ask.
-pub const MAX_REFINED_FACES: usize = 1 << 21;
+pub const MAX_REFINED_FACES: usize = 1 << 19;
+
+/// A subdivision mesh's cage and rules, read with its control mesh.
+pub(crate) type Tagged = (Cage, Options);
 
 /// A control mesh waiting for the camera.
 pub(crate) struct Pending {
@@ -29,7 +32,7 @@ const FACE_VARYING_TOKENS: &[&str] = &["none", "cornersOnly", "cornersPlus1", "c
 
 /// The cage of a subdivision mesh: `counts` and `indices` as authored (already
 /// checked by the triangulation), faces of fewer than three vertices left out.
-#[allow(clippy::too_many_arguments, reason = "the mesh's already-read arrays, passed once")]
+#[expect(clippy::too_many_arguments, reason = "the mesh's already-read arrays, passed once")]
 pub(crate) fn cage(
     ctx: &Ctx,
     prim: &Prim,
@@ -41,7 +44,7 @@ pub(crate) fn cage(
     holes: &[i64],
     point_count: usize,
     left_handed: bool,
-) -> Result<(Cage, Options), UsdError> {
+) -> Result<Tagged, UsdError> {
     let token = |name: &str, default: &str, allowed: &[&str]| -> Result<String, UsdError> {
         let attr = Attr::new(ctx, prim, p, name);
         match attr.at(frame)? {
@@ -52,7 +55,8 @@ pub(crate) fn cage(
             },
         }
     };
-    let boundary = match token("interpolateBoundary", "edgeAndCorner", &["none", "edgeOnly", "edgeAndCorner"])?.as_str() {
+    let boundary = match token("interpolateBoundary", "edgeAndCorner", &["none", "edgeOnly", "edgeAndCorner"])?.as_str()
+    {
         "none" => Boundary::None,
         "edgeOnly" => Boundary::EdgeOnly,
         _ => Boundary::EdgeAndCorner,
@@ -82,7 +86,8 @@ pub(crate) fn cage(
         }
         cage.face_indices.extend(verts);
     }
-    cage.holes = holes.iter().filter_map(|&h| usize::try_from(h).ok().and_then(|h| face_of.get(h).copied().flatten())).collect();
+    cage.holes =
+        holes.iter().filter_map(|&h| usize::try_from(h).ok().and_then(|h| face_of.get(h).copied().flatten())).collect();
 
     let ints = |name: &str| Attr::new(ctx, prim, p, name).convert_at(frame, "an int array", values::int_array);
     let floats = |name: &str| Attr::new(ctx, prim, p, name).convert_at(frame, "a float array", values::float_array);
@@ -207,13 +212,22 @@ pub(crate) fn refine(
             positions.push(p);
             normals.push(n);
         }
-        let error = |e: streak_trajectory::TrajectoryError| SurfaceRefineError { prim: mesh.path.clone(), message: e.to_string() };
+        let error = |e: streak_trajectory::TrajectoryError| SurfaceRefineError {
+            prim: mesh.path.clone(),
+            message: e.to_string(),
+        };
         let refined = match points.velocities() {
             Some(v) => {
                 let accelerations = points.accelerations().map(|a| surface.limit_values(a));
                 let p = positions.first().cloned().unwrap_or_default();
-                PointSamples::with_velocities(times[0], p, surface.limit_values(v), accelerations, points.time_codes_per_second())
-                    .map_err(error)?
+                PointSamples::with_velocities(
+                    times[0],
+                    p,
+                    surface.limit_values(v),
+                    accelerations,
+                    points.time_codes_per_second(),
+                )
+                .map_err(error)?
             }
             None => PointSamples::new(times.clone(), positions).map_err(error)?,
         };

@@ -286,7 +286,10 @@ fn features_camera_choice() {
     assert_eq!(default.report.cameras, ["/World/CamA", "/World/CamB"]);
     assert_eq!(default.scene.camera.as_ref().map(|c| c.path.as_str()), Some("/World/CamA"));
 
-    let b = open_with("features.usda", &LoadOptions { camera: Some("/World/CamB".into()), frame: Some(5.0), ..LoadOptions::default() });
+    let b = open_with(
+        "features.usda",
+        &LoadOptions { camera: Some("/World/CamB".into()), frame: Some(5.0), ..LoadOptions::default() },
+    );
     let cam = b.scene.camera.as_ref().expect("CamB");
     assert_eq!(
         (cam.path.as_str(), cam.focal_length, cam.shutter_open, cam.shutter_close),

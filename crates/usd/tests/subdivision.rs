@@ -57,7 +57,10 @@ def Mesh "Cube"
 }
 
 fn with(max_level: u8, resolution: [u32; 2]) -> LoadOptions {
-    LoadOptions { dicing: Dicing { max_level, resolution: Some(resolution), ..Dicing::default() }, ..LoadOptions::default() }
+    LoadOptions {
+        dicing: Dicing { max_level, resolution: Some(resolution), ..Dicing::default() },
+        ..LoadOptions::default()
+    }
 }
 
 fn open(path: &std::path::Path, options: &LoadOptions) -> Loaded {
@@ -103,11 +106,15 @@ fn the_scheme_decides_what_is_drawn() {
     let none = open(&dir.stage("none.usda", &cube("uniform token subdivisionScheme = \"none\"")), &with(4, [640, 480]));
     assert_eq!(none.scene.meshes[0].triangles.len(), 12);
     assert_eq!(positions(&none.scene.meshes[0])[7], Vec3::splat(0.5));
-    let bilinear = open(&dir.stage("bilinear.usda", &cube("uniform token subdivisionScheme = \"bilinear\"")), &with(4, [640, 480]));
+    let bilinear = open(
+        &dir.stage("bilinear.usda", &cube("uniform token subdivisionScheme = \"bilinear\"")),
+        &with(4, [640, 480]),
+    );
     assert_eq!(bilinear.scene.meshes[0].triangles.len(), 12);
     assert!(bilinear.report.warnings.iter().any(|w| w.contains("bilinear")), "{:?}", bilinear.report.warnings);
     // Loop on quads is not defined: the control mesh, with a warning.
-    let quads = open(&dir.stage("loopquads.usda", &cube("uniform token subdivisionScheme = \"loop\"")), &with(4, [640, 480]));
+    let quads =
+        open(&dir.stage("loopquads.usda", &cube("uniform token subdivisionScheme = \"loop\"")), &with(4, [640, 480]));
     assert_eq!(quads.scene.meshes[0].triangles.len(), 12);
     assert!(quads.report.warnings.iter().any(|w| w.contains("triangles")), "{:?}", quads.report.warnings);
     // --dice-max 0: the control mesh.
@@ -168,8 +175,16 @@ fn creases_and_corners_are_read() {
 fn bad_subdivision_tags_name_file_prim_and_attribute() {
     let dir = TempDir::new("bad");
     for (name, extra, attribute) in [
-        ("lengths", "int[] creaseIndices = [0, 1, 3]\n    int[] creaseLengths = [2]\n    float[] creaseSharpnesses = [1]", "creaseLengths"),
-        ("sharpness", "int[] creaseIndices = [0, 1]\n    int[] creaseLengths = [2]\n    float[] creaseSharpnesses = [1, 2, 3]", "creaseSharpnesses"),
+        (
+            "lengths",
+            "int[] creaseIndices = [0, 1, 3]\n    int[] creaseLengths = [2]\n    float[] creaseSharpnesses = [1]",
+            "creaseLengths",
+        ),
+        (
+            "sharpness",
+            "int[] creaseIndices = [0, 1]\n    int[] creaseLengths = [2]\n    float[] creaseSharpnesses = [1, 2, 3]",
+            "creaseSharpnesses",
+        ),
         ("index", "int[] cornerIndices = [99]\n    float[] cornerSharpnesses = [1]", "cornerIndices"),
         ("boundary", "uniform token interpolateBoundary = \"sometimes\"", "interpolateBoundary"),
         ("fvar", "uniform token faceVaryingLinearInterpolation = \"wobbly\"", "faceVaryingLinearInterpolation"),
@@ -186,17 +201,17 @@ fn bad_subdivision_tags_name_file_prim_and_attribute() {
 #[test]
 fn every_time_sample_is_refined_by_the_same_stencil() {
     let dir = TempDir::new("motion");
-    let body = cube("").replace(
-        "point3f[] points = [",
-        "point3f[] points.timeSamples = { 0: [(-0.5, -0.5, -0.5), (0.5, -0.5, -0.5), (-0.5, 0.5, -0.5), (0.5, 0.5, -0.5), (-0.5, -0.5, 0.5), (0.5, -0.5, 0.5), (-0.5, 0.5, 0.5), (0.5, 0.5, 0.5)], 2: [",
-    ).replace("(0.5, 0.5, 0.5)]\n    \n", "(0.5, 0.5, 0.5)]\n");
-    let body = body.replacen("(0.5, 0.5, 0.5)]\n", "(0.5, 0.5, 0.5)] }\n", 1).replace("] }\n", "] }\n");
     // The second sample is the first moved by (1, 0, 0).
-    let body = body.replacen(
-        "2: [(-0.5, -0.5, -0.5), (0.5, -0.5, -0.5), (-0.5, 0.5, -0.5), (0.5, 0.5, -0.5), (-0.5, -0.5, 0.5), (0.5, -0.5, 0.5), (-0.5, 0.5, 0.5), (0.5, 0.5, 0.5)] }",
-        "2: [(0.5, -0.5, -0.5), (1.5, -0.5, -0.5), (0.5, 0.5, -0.5), (1.5, 0.5, -0.5), (0.5, -0.5, 0.5), (1.5, -0.5, 0.5), (0.5, 0.5, 0.5), (1.5, 0.5, 0.5)] }",
-        1,
-    );
+    let corners: Vec<[f32; 3]> =
+        (0..8).map(|i| [(i & 1) as f32 - 0.5, ((i >> 1) & 1) as f32 - 0.5, ((i >> 2) & 1) as f32 - 0.5]).collect();
+    let array = |dx: f32| {
+        let items: Vec<String> = corners.iter().map(|[x, y, z]| format!("({}, {y}, {z})", x + dx)).collect();
+        format!("[{}]", items.join(", "))
+    };
+    let authored = format!("point3f[] points = [{}]", &array(0.0)[1..array(0.0).len() - 1]);
+    let body = cube("")
+        .replace(&authored, &format!("point3f[] points.timeSamples = {{ 0: {}, 2: {} }}", array(0.0), array(1.0)));
+    assert!(body.contains("timeSamples"), "{body}");
     let Loaded { scene, .. } = open(&dir.stage("motion.usda", &body), &with(2, [640, 480]));
     let points = &scene.meshes[0].points;
     assert_eq!(points.times(), [0.0, 2.0], "{body}");
