@@ -508,8 +508,9 @@ pub fn run(args: &RenderArgs) -> Result<(), String> {
     let sequence = multi.add(sequence);
     for (k, &frame) in frames.iter().enumerate() {
         let frame_start = if k == 0 { start } else { Instant::now() };
-        let scene =
-            source.load(Some(frame as f64), args.camera.as_deref(), args.dicing()).map_err(|e| format!("frame {frame}: {e}"))?;
+        let scene = source
+            .load(Some(frame as f64), args.camera.as_deref(), args.dicing())
+            .map_err(|e| format!("frame {frame}: {e}"))?;
         let summary =
             render_frame(args, &scene, frame_start, Some(&multi)).map_err(|e| format!("frame {frame}: {e}"))?;
         if let Some(line) = summary {

@@ -178,7 +178,8 @@ fn plan(args: &SlurmArgs, cwd: &Path, streak: &Path) -> Result<Plan, String> {
     }
     if args.tiles > 1 {
         // The tile count must fit the frame: check it with the frame's resolution.
-        let scene = render::Source::open(r.scene.as_deref())?.load(Some(frames[0] as f64), r.camera.as_deref(), r.dicing())?;
+        let scene =
+            render::Source::open(r.scene.as_deref())?.load(Some(frames[0] as f64), r.camera.as_deref(), r.dicing())?;
         let [_, height] = r.res.or(scene.resolution).unwrap_or([640, 480]);
         let rows = height.div_ceil(r.bucket.max(1));
         if args.tiles > rows {
