@@ -38,8 +38,9 @@
 //!   vertices infinitely sharp corners.
 //! - **Limit positions** use the limit masks of the finest level's rule (smooth:
 //!   Catmull-Clark `(n² v + 4 Σ e + Σ d) / (n (n + 5))`, Loop's `1 / (n + 3 / (8 γ))`
-//!   edge weight; crease `(e₀ + 4 v + e₁) / 6`, the cubic B-spline of the crease
-//!   curve; corner `v`), and normals are `tangent1 x tangent2` of the limit tangent
+//!   edge weight, `γ` its refinement edge weight; crease `(e₀ + 4 v + e₁) / 6`, the
+//!   cubic B-spline of the crease curve; corner `v`), and normals are
+//!   `tangent1 x tangent2` of the limit tangent
 //!   masks. Along sharp features the surface has several normals: the vertex is
 //!   split, one output vertex per sector of faces between sharp edges (crease
 //!   sectors from the crease tangent masks, corner sectors from the fan of limit
@@ -52,7 +53,8 @@
 //! stencils only (Loop limits are unimplemented), reads "no boundary interpolation"
 //! as averaging a partial neighbourhood rather than OpenSubdiv's holes, and brings
 //! a procedural-macro dependency; the rules above are a few hundred lines, and the
-//! tests below check them against closed forms.
+//! tests in `tests/` check them against closed forms (cube corners and face centres,
+//! Loop's tetrahedron and icosahedron, crease B-splines, boundary rules).
 //!
 //! ```
 //! use streak_surface::{Cage, Options, Surface};
