@@ -390,9 +390,7 @@ impl Surface {
         let n0 = cage.vertex_count;
         let mut steps = Vec::with_capacity(usize::from(levels));
         for _ in 0..levels {
-            let step = refine::step(&level, options).map_err(|e| {
-                SurfaceError::Unsupported(format!("refinement produced an invalid level ({e:?}), a bug"))
-            })?;
+            let step = refine::step(&level, options);
             steps.push(step.stencil);
             level = step.child;
         }

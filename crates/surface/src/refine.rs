@@ -3,9 +3,8 @@
 //! `Sdc::Crease`).
 
 use crate::stencil::Stencil;
-use crate::topology::{INFINITELY_SHARP, Level, Rule, TopologyError};
+use crate::topology::{INFINITELY_SHARP, Level, Rule};
 use crate::{CreaseMethod, Options, Scheme, TriangleRule};
-use std::collections::HashMap;
 
 /// One level of sharpness decay (`Sdc::Crease::decrementSharpness`).
 pub(crate) fn decrement(s: f32) -> f32 {
@@ -128,7 +127,7 @@ fn vertex_mask(
 }
 
 /// Refines `level` once.
-pub(crate) fn step(level: &Level, options: &Options) -> Result<Step, TopologyError> {
+pub(crate) fn step(level: &Level, options: &Options) -> Step {
     let scheme = options.scheme;
     let nf = level.face_count();
     let ne = level.edges.len();
@@ -211,19 +210,18 @@ pub(crate) fn step(level: &Level, options: &Options) -> Result<Step, TopologyErr
 
     // Vertex points, and the child sharpness of every edge end.
     let mut child_vertex_sharpness = vec![0.0f32; vert_base + nv];
-    let mut child_creases: HashMap<(u32, u32), f32> = HashMap::new();
+    // Child edges: the two halves of each parent edge (`2 e` at its first end,
+    // `2 e + 1` at its second), then the edges inside each parent face.
+    let mut half_sharpness = vec![0.0f32; 2 * ne];
     for v in 0..nv as u32 {
         let parent = level.incident_sharpness(v);
         let pv = level.vertex_sharpness[v as usize];
         let child: Vec<f32> = parent.iter().map(|&s| child_edge_sharpness(options.crease_method, s, &parent)).collect();
         let cv = decrement(pv);
         child_vertex_sharpness[vert_base + v as usize] = cv;
-        let cvert = (vert_base + v as usize) as u32;
         for (&e, &s) in level.vertex_edges.get(v as usize).iter().zip(&child) {
-            if s > 0.0 {
-                let ce = (edge_base + e as usize) as u32;
-                child_creases.insert((cvert.min(ce), cvert.max(ce)), s);
-            }
+            let half = 2 * e as usize + usize::from(level.edges[e as usize][0] != v);
+            half_sharpness[half] = s;
         }
         let prule = Level::rule(pv, &parent);
         let mask = vertex_mask(level, scheme, v, prule, &parent, &face_point);
@@ -239,9 +237,17 @@ pub(crate) fn step(level: &Level, options: &Options) -> Result<Step, TopologyErr
         }
     }
 
-    // Child faces, winding kept.
-    let mut counts = Vec::new();
+    // Child faces (winding kept) and edges.
+    let half = |e: u32, v: u32| (2 * e as usize + usize::from(level.edges[e as usize][0] != v)) as u32;
+    let mut edges: Vec<[u32; 2]> = Vec::with_capacity(2 * ne + level.face_verts.len());
+    for (e, &[a, b]) in level.edges.iter().enumerate() {
+        let ep = (edge_base + e) as u32;
+        edges.push([(vert_base + a as usize) as u32, ep]);
+        edges.push([ep, (vert_base + b as usize) as u32]);
+    }
+    let mut offsets = vec![0usize];
     let mut verts = Vec::new();
+    let mut face_edges = Vec::new();
     let mut hole = Vec::new();
     for f in 0..nf {
         let fv = level.face(f);
@@ -249,27 +255,54 @@ pub(crate) fn step(level: &Level, options: &Options) -> Result<Step, TopologyErr
         let n = fv.len();
         let vp = |i: usize| (vert_base + fv[i] as usize) as u32;
         let ep = |i: usize| (edge_base + fe[i] as usize) as u32;
+        let first_interior = edges.len() as u32;
         match scheme {
             Scheme::CatmullClark => {
                 let fp = (face_base + f) as u32;
+                // Interior edge i joins edge point i to the face point.
                 for i in 0..n {
-                    counts.push(4);
-                    verts.extend([vp(i), ep(i), fp, ep((i + n - 1) % n)]);
+                    edges.push([ep(i), fp]);
+                }
+                let inner = |i: usize| first_interior + i as u32;
+                for i in 0..n {
+                    let prev = (i + n - 1) % n;
+                    verts.extend([vp(i), ep(i), fp, ep(prev)]);
+                    face_edges.extend([half(fe[i], fv[i]), inner(i), inner(prev), half(fe[prev], fv[i])]);
+                    offsets.push(verts.len());
                     hole.push(level.hole[f]);
                 }
             }
             Scheme::Loop => {
+                // Interior edge k joins edge points k and k + 1.
+                for k in 0..3 {
+                    edges.push([ep(k), ep((k + 1) % 3)]);
+                }
+                let inner = |k: usize| first_interior + (k % 3) as u32;
                 for i in 0..3 {
-                    counts.push(3);
-                    verts.extend([vp(i), ep(i), ep((i + 2) % 3)]);
+                    let prev = (i + 2) % 3;
+                    verts.extend([vp(i), ep(i), ep(prev)]);
+                    face_edges.extend([half(fe[i], fv[i]), inner(prev), half(fe[prev], fv[i])]);
+                    offsets.push(verts.len());
                     hole.push(level.hole[f]);
                 }
-                counts.push(3);
                 verts.extend([ep(0), ep(1), ep(2)]);
+                face_edges.extend([inner(0), inner(1), inner(2)]);
+                offsets.push(verts.len());
                 hole.push(level.hole[f]);
             }
         }
     }
-    let child = Level::new(vert_base + nv, &counts, verts, hole, &child_creases, child_vertex_sharpness, false)?;
-    Ok(Step { child, stencil })
+    let mut edge_sharpness = half_sharpness;
+    edge_sharpness.resize(edges.len(), 0.0);
+    let child = Level::from_parts(
+        vert_base + nv,
+        offsets,
+        verts,
+        face_edges,
+        edges,
+        edge_sharpness,
+        hole,
+        child_vertex_sharpness,
+    );
+    Step { child, stencil }
 }

@@ -91,8 +91,8 @@ pub(crate) enum TopologyError {
 }
 
 impl Level {
-    /// A level from faces; `creases` maps (low, high) vertex pairs to sharpness.
-    /// Boundary and non-manifold edges become infinitely sharp; with `base`, so do
+    /// The base level from faces; `creases` maps (low, high) vertex pairs to
+    /// sharpness. Boundary and non-manifold edges become infinitely sharp, and so do
     /// non-manifold vertices (as OpenSubdiv sharpens them on its base level).
     pub fn new(
         vertex_count: usize,
@@ -171,15 +171,53 @@ impl Level {
             })
             .collect();
 
-        let corners = (0..face_counts.len()).flat_map(|f| (face_offsets[f]..face_offsets[f + 1]).map(move |c| (f, c)));
+        let mut hole = hole;
+        hole.resize(face_counts.len(), false);
+        let mut vertex_sharpness = vertex_sharpness;
+        vertex_sharpness.resize(vertex_count, 0.0);
+        let mut level = Self::from_parts(
+            vertex_count,
+            face_offsets,
+            face_verts,
+            face_edges,
+            edges,
+            edge_sharpness,
+            hole,
+            vertex_sharpness,
+        );
+        if base {
+            level.compute_rings();
+            for v in 0..vertex_count {
+                if level.rings[v].is_none() && !level.vertex_faces.get(v).is_empty() {
+                    level.vertex_sharpness[v] = INFINITELY_SHARP;
+                }
+            }
+        }
+        Ok(level)
+    }
+
+    /// A level from faces and edges already numbered (a refinement's child, whose
+    /// topology follows from its parent's), computing the incidences.
+    #[expect(clippy::too_many_arguments, reason = "the parts of a level, each built by the caller")]
+    pub fn from_parts(
+        vertex_count: usize,
+        face_offsets: Vec<usize>,
+        face_verts: Vec<u32>,
+        face_edges: Vec<u32>,
+        edges: Vec<[u32; 2]>,
+        edge_sharpness: Vec<f32>,
+        hole: Vec<bool>,
+        vertex_sharpness: Vec<f32>,
+    ) -> Self {
+        let faces = face_offsets.len() - 1;
+        let corners = (0..faces).flat_map(|f| (face_offsets[f]..face_offsets[f + 1]).map(move |c| (f, c)));
         let edge_faces = Lists::from_pairs(edges.len(), corners.clone().map(|(f, c)| (face_edges[c], f as u32)));
         let vertex_faces = Lists::from_pairs(vertex_count, corners.map(|(f, c)| (face_verts[c], f as u32)));
         let vertex_edges = Lists::from_pairs(
             vertex_count,
             edges.iter().enumerate().flat_map(|(e, &[a, b])| [(a, e as u32), (b, e as u32)]),
         );
-
-        let mut level = Self {
+        Self {
             vertex_count,
             face_offsets,
             face_verts,
@@ -192,18 +230,7 @@ impl Level {
             vertex_edges,
             vertex_sharpness,
             rings: Vec::new(),
-        };
-        level.hole.resize(face_counts.len(), false);
-        level.vertex_sharpness.resize(vertex_count, 0.0);
-        if base {
-            level.compute_rings();
-            for v in 0..vertex_count {
-                if level.rings[v].is_none() && !level.vertex_faces.get(v).is_empty() {
-                    level.vertex_sharpness[v] = INFINITELY_SHARP;
-                }
-            }
         }
-        Ok(level)
     }
 
     /// The ordered one-ring of every vertex.
