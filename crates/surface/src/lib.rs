@@ -364,12 +364,13 @@ pub struct Surface {
     tangent2: Stencil,
     /// Per output vertex: its finest-level vertex and normal rule.
     outputs: Vec<(u32, NormalRule)>,
-    /// Per finest-level vertex: its incident (non-hole and hole) faces, as the
-    /// polygons of finest-level vertices, for [`NormalRule::Faces`].
-    faces: Vec<Vec<u32>>,
+    /// Per finest-level vertex: its incident faces (holes too), for
+    /// [`NormalRule::Faces`].
+    vertex_faces: topology::Lists,
     triangles: Vec<[u32; 3]>,
-    /// The finest level's faces (for topology checks).
+    /// The finest level's faces (for topology checks and face normals).
     final_counts: Vec<u32>,
+    final_offsets: Vec<usize>,
     final_indices: Vec<u32>,
     /// Control vertex -> its first output vertex.
     control_outputs: Vec<Option<u32>>,
@@ -465,12 +466,6 @@ impl Surface {
                 triangles.push([corners[0], corners[k], corners[k + 1]]);
             }
         }
-        let faces = (0..level.vertex_count)
-            .map(|v| {
-                let fs = level.vertex_faces.get(v);
-                fs.iter().flat_map(|&f| level.face(f as usize).iter().copied().chain([u32::MAX])).collect()
-            })
-            .collect();
         // Vertex points are the last block of every level, so control vertex `v`
         // is the same distance from the end of the finest level.
         let finest = level.vertex_count;
@@ -487,10 +482,11 @@ impl Surface {
             tangent1,
             tangent2,
             outputs,
-            faces,
             triangles,
             final_counts: level.face_counts(),
+            final_offsets: level.face_offsets.clone(),
             final_indices: level.face_verts.clone(),
+            vertex_faces: level.vertex_faces.clone(),
             control_outputs,
         };
         Ok(surface)
@@ -606,12 +602,15 @@ impl Surface {
 
     /// Area-weighted normal of the faces around finest-level vertex `v` (Newell).
     fn face_normal(&self, v: u32, at: &dyn Fn(u32) -> Vec3) -> Vec3 {
-        let Some(list) = self.faces.get(v as usize) else { return Vec3::ZERO };
         let mut n = Vec3::ZERO;
-        for poly in list.split(|&x| x == u32::MAX) {
-            for (k, &a) in poly.iter().enumerate() {
-                let b = poly[(k + 1) % poly.len()];
-                n += at(a).cross(at(b));
+        for &f in self.vertex_faces.get(v as usize) {
+            let (Some(&a), Some(&b)) = (self.final_offsets.get(f as usize), self.final_offsets.get(f as usize + 1))
+            else {
+                continue;
+            };
+            let poly = &self.final_indices[a..b];
+            for (k, &p) in poly.iter().enumerate() {
+                n += at(p).cross(at(poly[(k + 1) % poly.len()]));
             }
         }
         n

@@ -8,7 +8,7 @@ use std::collections::HashMap;
 pub const INFINITELY_SHARP: f32 = 10.0;
 
 /// Compressed lists: the items of list `i` are `items[offsets[i]..offsets[i + 1]]`.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct Lists {
     offsets: Vec<usize>,
     items: Vec<u32>,

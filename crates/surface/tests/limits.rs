@@ -389,3 +389,15 @@ fn normals_are_tangent_plane_normals_on_every_sector() {
     let fine = worst_chord(&Surface::new(&cage, &options, 5).expect("valid input"), &tet);
     assert!(fine <= 0.06 || fine <= 0.65 * coarse, "Loop tetrahedron: {coarse} at level 4, {fine} at level 5");
 }
+
+#[test]
+fn level_zero_is_the_control_mesh_with_area_weighted_normals() {
+    let points = cube_points();
+    let s = Surface::new(&cube(), &Options::default(), 0).expect("valid input");
+    let (p, n) = s.evaluate(&points);
+    assert_eq!(p, points);
+    assert_eq!(s.triangles().len(), 12);
+    for (q, n) in points.iter().zip(&n) {
+        assert!(n.dot(q.normalize()) > 1.0 - 1e-6, "{n} at {q}");
+    }
+}
