@@ -82,6 +82,9 @@ pub struct RenderArgs {
     /// shadows. Undersampled nodes take as many as regular samples.
     #[arg(long, default_value_t = 1)]
     pub(crate) light_samples: u32,
+    /// Render a stage without lights dark instead of lighting it with a headlight.
+    #[arg(long)]
+    pub(crate) no_default_light: bool,
     /// Seed of every random number.
     #[arg(long, default_value_t = 0)]
     pub(crate) seed: u32,
@@ -128,6 +131,7 @@ impl RenderArgs {
             shade_time,
             no_motion,
             no_shadows,
+            no_default_light,
             light_samples,
             seed,
             filter,
@@ -182,7 +186,12 @@ impl RenderArgs {
         opt("--filter-radius", filter_radius.map(|r| r.to_string()));
         opt("--motion-tolerance", Some(motion_tolerance.to_string()));
         opt("--stats", stats.as_ref().map(path));
-        for (flag, on) in [("--no-motion", *no_motion), ("--no-shadows", *no_shadows), ("--quiet", *quiet)] {
+        for (flag, on) in [
+            ("--no-motion", *no_motion),
+            ("--no-shadows", *no_shadows),
+            ("--no-default-light", *no_default_light),
+            ("--quiet", *quiet),
+        ] {
             if on {
                 args.push((flag, None));
             }
@@ -469,11 +478,25 @@ fn render_fingerprint(scene: &Scene, options: &RenderOptions) -> String {
     format!("scene={name} frame={} camera={camera} {options:?}", scene.frame)
 }
 
+/// `--no-default-light` turns off the headlight of a stage without lights; else,
+/// when `warn`, one line says it is on.
+fn default_light(args: &RenderArgs, mut scene: Scene, warn: bool) -> Scene {
+    if args.no_default_light {
+        scene.headlight = None;
+    } else if scene.headlight.is_some() && warn {
+        eprintln!(
+            "streak: warning: {}: the stage has no lights; lighting it with a headlight at the camera",
+            scene.source
+        );
+    }
+    scene
+}
+
 pub fn run(args: &RenderArgs) -> Result<(), String> {
     let start = Instant::now();
     let source = Source::open(args.scene.as_deref())?;
     let Some(range) = args.frames else {
-        let scene = source.load(args.frame, args.camera.as_deref(), args.dicing())?;
+        let scene = default_light(args, source.load(args.frame, args.camera.as_deref(), args.dicing())?, !args.quiet);
         render_frame(args, &scene, start, None)?;
         return Ok(());
     };
@@ -511,6 +534,7 @@ pub fn run(args: &RenderArgs) -> Result<(), String> {
         let scene = source
             .load(Some(frame as f64), args.camera.as_deref(), args.dicing())
             .map_err(|e| format!("frame {frame}: {e}"))?;
+        let scene = default_light(args, scene, k == 0 && !args.quiet);
         let summary =
             render_frame(args, &scene, frame_start, Some(&multi)).map_err(|e| format!("frame {frame}: {e}"))?;
         if let Some(line) = summary {

@@ -440,6 +440,45 @@ struct Corners {
     p: [Vec3; 3],
     n: Option<[Vec3; 3]>,
     t: Option<[Vec3; 3]>,
+    inputs: Inputs,
+}
+
+/// The most material inputs a mesh gives per vertex (one of each kind).
+const MAX_INPUTS: usize = 5;
+
+/// A triangle's per-vertex material inputs at its three corners.
+#[derive(Debug, Clone, Copy)]
+struct Inputs {
+    count: usize,
+    kinds: [streak_shade::Input; MAX_INPUTS],
+    values: [[Vec3; 3]; MAX_INPUTS],
+}
+
+impl Inputs {
+    fn new(frame: &MeshFrame<'_>, vertices: [u32; 3]) -> Self {
+        let mut inputs =
+            Self { count: 0, kinds: [streak_shade::Input::Diffuse; MAX_INPUTS], values: [[Vec3::ZERO; 3]; MAX_INPUTS] };
+        for input in frame.inputs.iter().take(MAX_INPUTS) {
+            inputs.kinds[inputs.count] = input.input;
+            // Validated: one value per vertex.
+            inputs.values[inputs.count] = vertices.map(|v| input.values.get(v as usize).copied().unwrap_or(Vec3::ZERO));
+            inputs.count += 1;
+        }
+        inputs
+    }
+
+    /// The material at barycentrics `b`, or `None` when nothing varies.
+    fn material(&self, base: &streak_shade::Material, b: Vec3) -> Option<streak_shade::Material> {
+        if self.count == 0 {
+            return None;
+        }
+        let mut at = [(streak_shade::Input::Diffuse, Vec3::ZERO); MAX_INPUTS];
+        for (k, slot) in at.iter_mut().enumerate().take(self.count) {
+            let v = self.values[k];
+            *slot = (self.kinds[k], v[0] * b.x + v[1] * b.y + v[2] * b.z);
+        }
+        Some(base.varied(&at[..self.count]))
+    }
 }
 
 impl Corners {
@@ -450,6 +489,7 @@ impl Corners {
             p: mix(&self.p, &other.p),
             n: self.n.as_ref().zip(other.n.as_ref()).map(|(a, b)| mix(a, b)),
             t: self.t.as_ref().zip(other.t.as_ref()).map(|(a, b)| mix(a, b)),
+            inputs: self.inputs,
         }
     }
 }
@@ -459,7 +499,7 @@ fn corners(frame: &MeshFrame<'_>, vertices: [u32; 3]) -> Corners {
     let p = vertices.map(|v| world.transform_point3(frame.points.eval(v as usize)));
     let n = frame.normals.as_ref().map(|e| vertices.map(|v| frame.normal_from_object * e.eval(v as usize)));
     let t = frame.tangents.as_ref().map(|e| vertices.map(|v| world.transform_vector3(e.eval(v as usize))));
-    Corners { p, n, t }
+    Corners { p, n, t, inputs: Inputs::new(frame, vertices) }
 }
 
 fn shading_point(eye: Vec3, c: &Corners, b: Vec3) -> ShadingPoint {
@@ -640,11 +680,13 @@ fn shade_points(
     rays: &RayCounter,
     keys: &dyn Fn(usize) -> LightKey,
 ) {
-    let m = material(prepared, tri.mesh);
+    let base = material(prepared, tri.mesh);
     let lights = prepared.lights_at(moment);
     let lights = lights.as_ref();
     for (index, (b, o)) in points.iter().zip(out.iter_mut()).enumerate() {
         let point = shading_point(eye, c, *b);
+        let varied = c.inputs.material(base, *b);
+        let m = varied.as_ref().unwrap_or(base);
         let (key, sample) = keys(index);
         let strata = Strata { seed: prepared.seed, key, sample, count: prepared.light_samples };
         *o = match &prepared.shadows {

@@ -19,6 +19,8 @@ pub(crate) struct MeshFrame<'s> {
     pub points: PointEvaluator<'s>,
     pub normals: Option<PointEvaluator<'s>>,
     pub tangents: Option<PointEvaluator<'s>>,
+    /// Material inputs given per vertex (they do not move).
+    pub inputs: &'s [streak_scene::VertexInput],
     pub world_from_object: Mat4,
     /// Inverse transpose of the upper 3x3, for normals.
     pub normal_from_object: Mat3,
@@ -39,6 +41,7 @@ impl<'s> MeshFrame<'s> {
             points: mesh.points.evaluator(time),
             normals: mesh.normals.as_ref().map(|n| n.evaluator(time)),
             tangents: mesh.tangents.as_ref().map(|t| t.evaluator(time)),
+            inputs: &mesh.inputs,
             world_from_object,
             normal_from_object,
             camera_from_object: world_from_camera.inverse() * world_from_object,
@@ -117,9 +120,12 @@ pub(crate) struct Prepared<'s> {
     pub seed: u32,
     pub light_samples: u32,
     /// When lights move: every light at each world key, and at the shading moment
-    /// (both empty when none moves: `scene.lights` is right at every moment).
+    /// (both empty when none moves: `lights` is right at every moment).
     light_keys: Vec<Vec<streak_shade::Light>>,
     shade_lights: Vec<streak_shade::Light>,
+    /// The scene's lights and its headlight, placed with the camera at the middle
+    /// of the shutter (so the headlight follows the camera from frame to frame).
+    pub lights: Vec<streak_shade::Light>,
 }
 
 impl<'s> Prepared<'s> {
@@ -195,6 +201,7 @@ impl<'s> Prepared<'s> {
             light_samples: options.light_samples,
             light_keys: Vec::new(),
             shade_lights: Vec::new(),
+            lights: scene.lights_at(&camera, camera_time(0.5)),
         };
         if !scene.light_motion.is_empty() && motion {
             let place = |t: f64| {
@@ -204,6 +211,7 @@ impl<'s> Prepared<'s> {
                         *slot = local.transformed(world.eval(t));
                     }
                 }
+                lights.extend(scene.headlight.map(|h| h.light(&camera, t)));
                 lights
             };
             prepared.light_keys = (0..world_keys).map(|k| place(camera_time(key_time(k, world_keys)))).collect();
@@ -225,7 +233,7 @@ impl<'s> Prepared<'s> {
         }
         let bounds = prepared.linearize_and_bound(options.motion_tolerance);
         prepared.bin(&bounds, options.filter.radius);
-        if options.shadows && scene.lights.iter().any(streak_shade::Light::casts_shadows) {
+        if options.shadows && prepared.lights.iter().any(streak_shade::Light::casts_shadows) {
             let regular = options.shading == crate::ShadingMode::Regular;
             prepared.shadows = Some(crate::shadow::ShadowBvh::build(&prepared, regular)?);
         }
@@ -378,7 +386,7 @@ impl<'s> Prepared<'s> {
     pub fn lights_at(&self, moment: crate::shadow::Moment) -> std::borrow::Cow<'_, [streak_shade::Light]> {
         use std::borrow::Cow;
         match moment {
-            _ if self.light_keys.is_empty() => Cow::Borrowed(&self.scene.lights),
+            _ if self.light_keys.is_empty() => Cow::Borrowed(&self.lights),
             crate::shadow::Moment::Shade => Cow::Borrowed(&self.shade_lights),
             crate::shadow::Moment::Time(u) => {
                 let segments = (self.light_keys.len() - 1) as f32;

@@ -35,6 +35,7 @@ pub fn fur_ball() -> Scene {
         triangles: sphere_triangles,
         material: 0,
         blur_scale: 1.0,
+        inputs: Vec::new(),
     };
 
     let segments = 4;

@@ -103,6 +103,7 @@ impl Curves {
             triangles,
             material: self.material,
             blur_scale: self.blur_scale,
+            inputs: Vec::new(),
         })
     }
 }

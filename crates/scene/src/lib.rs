@@ -22,7 +22,7 @@ mod normals;
 pub use curves::Curves;
 pub use normals::vertex_normals;
 pub use streak_raster::{ConformPolicy, Lens, ProjectionMode};
-pub use streak_shade::{Light, Material, Model};
+pub use streak_shade::{Input, Light, Material, Model};
 pub use streak_trajectory::{AnimatedTransform, PointSamples};
 
 use glam::{Mat3, Mat4, Vec3};
@@ -61,6 +61,20 @@ pub struct Mesh {
     pub material: usize,
     /// USD `motion:blurScale`: scales this prim's motion about the frame time.
     pub blur_scale: f32,
+    /// Material inputs that vary over the surface, one value per vertex each
+    /// (primvars, interpolated by barycentrics at the shading point; they do not
+    /// move). They replace the material's values of those inputs.
+    pub inputs: Vec<VertexInput>,
+}
+
+/// One material input given per vertex (see [`Material::varied`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct VertexInput {
+    pub input: Input,
+    /// One value per vertex; scalar inputs use the first component.
+    pub values: Vec<Vec3>,
+    /// The primvar the values come from (for errors).
+    pub primvar: String,
 }
 
 impl Mesh {
@@ -84,6 +98,15 @@ impl Mesh {
                     return Err(SceneError::invalid(&self.path, name, format!("{} values for {n} points", a.len())));
                 }
                 check_finite(&self.path, name, a)?;
+            }
+        }
+        for input in &self.inputs {
+            if input.values.len() != n {
+                let message = format!("{} values for {n} points", input.values.len());
+                return Err(SceneError::invalid(&self.path, &input.primvar, message));
+            }
+            if let Some(i) = input.values.iter().position(|v| !v.is_finite()) {
+                return Err(SceneError::invalid(&self.path, &input.primvar, format!("value {i} is not finite")));
             }
         }
         if self.material >= material_count {
@@ -300,6 +323,33 @@ fn degenerate(m: Mat4) -> Option<&'static str> {
     None
 }
 
+/// The light a stage without lights is rendered with: usdview's default, a distant
+/// light travelling along the camera's view direction (a headlight), moving with the
+/// camera. It casts no shadows (they would fall behind what they light, out of view).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Headlight {
+    pub color: Vec3,
+    /// Irradiance on a surface facing the camera. The default, pi, makes a white
+    /// Lambertian surface facing the camera render its albedo exactly.
+    pub intensity: f32,
+}
+
+impl Default for Headlight {
+    fn default() -> Self {
+        Self { color: Vec3::ONE, intensity: std::f32::consts::PI }
+    }
+}
+
+impl Headlight {
+    /// The distant light it is when `camera` is placed as it is at time code `time`:
+    /// along the camera's -Z in world space.
+    #[must_use]
+    pub fn light(&self, camera: &Camera, time: f64) -> Light {
+        let direction = camera.world_from_camera.eval(time).transform_vector3(Vec3::NEG_Z);
+        Light::distant(direction, self.color, self.intensity, 0.0).with_shadows(false)
+    }
+}
+
 /// Everything the renderer needs for one frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scene {
@@ -312,6 +362,8 @@ pub struct Scene {
     /// space, its world transform)`. The renderer places them at each moment it
     /// shades; `lights` holds them at the frame.
     pub light_motion: Vec<(usize, Light, AnimatedTransform)>,
+    /// The default light, for stages without lights (`None`: only [`Scene::lights`]).
+    pub headlight: Option<Headlight>,
     pub camera: Option<Camera>,
     /// The frame to render, as a time code.
     pub frame: f64,
@@ -335,6 +387,7 @@ impl Default for Scene {
             materials: vec![Material::default()],
             lights: Vec::new(),
             light_motion: Vec::new(),
+            headlight: None,
             camera: None,
             frame: 0.0,
             time_codes_per_second: 24.0,
@@ -351,6 +404,15 @@ impl Scene {
     #[must_use]
     pub fn triangle_count(&self) -> usize {
         self.meshes.iter().map(|m| m.triangles.len()).sum()
+    }
+
+    /// The lights to shade with when `camera` looks at the scene as it does at time
+    /// code `time`: [`Scene::lights`] and the headlight, if any.
+    #[must_use]
+    pub fn lights_at(&self, camera: &Camera, time: f64) -> Vec<Light> {
+        let mut lights = self.lights.clone();
+        lights.extend(self.headlight.map(|h| h.light(camera, time)));
+        lights
     }
 
     /// Checks every mesh, the camera (lens, shutter, and a usable transform at every

@@ -91,7 +91,48 @@ impl Default for Material {
     }
 }
 
+/// A material input that can vary over a surface: a primvar (`displayColor`, or one
+/// read by a `UsdPrimvarReader_*` connected to the input) interpolated to the
+/// shading point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Input {
+    /// `diffuseColor`.
+    Diffuse,
+    /// `specularColor`.
+    Specular,
+    /// `emissiveColor`.
+    Emissive,
+    /// `roughness` (the first component of the value).
+    Roughness,
+    /// `metallic` (the first component): mixes a 4 % dielectric F0 towards the base
+    /// colour as it becomes metal, after every other input is applied.
+    Metallic,
+}
+
 impl Material {
+    /// The material with `values` in place of its inputs at one shading point
+    /// (roughness and metallic are clamped to [0, 1]; metallic applies last, to the
+    /// diffuse colour the other values give).
+    #[must_use]
+    pub fn varied(&self, values: &[(Input, Vec3)]) -> Self {
+        let mut m = *self;
+        let mut metallic = None;
+        for &(input, v) in values {
+            match input {
+                Input::Diffuse => m.diffuse = v,
+                Input::Specular => m.specular = v,
+                Input::Emissive => m.emissive = v,
+                Input::Roughness => m.roughness = v.x.clamp(0.0, 1.0),
+                Input::Metallic => metallic = Some(v.x.clamp(0.0, 1.0)),
+            }
+        }
+        if let Some(metallic) = metallic {
+            m.specular = Vec3::splat(0.04).lerp(m.diffuse, metallic);
+            m.diffuse *= 1.0 - metallic;
+        }
+        m
+    }
+
     /// Blinn-Phong exponent for the roughness (alpha = roughness^2, n = 2/alpha^2 - 2).
     #[must_use]
     pub fn specular_exponent(&self) -> f32 {
@@ -336,6 +377,18 @@ mod tests {
         let area = Light::sphere(at, 0.5, Vec3::ONE, 1.0, 0.0);
         assert!(area.incident(Vec3::new(0.0, 0.0, 1.9)).is_none());
         assert!((area.incident(Vec3::ZERO).expect("outside").distance - 1.5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn varied_inputs_replace_the_material_and_metallic_applies_last() {
+        let base = Material { specular: Vec3::splat(0.5), ..Material::default() };
+        let red = Vec3::new(1.0, 0.0, 0.0);
+        let m = base.varied(&[(Input::Metallic, Vec3::splat(1.0)), (Input::Diffuse, red)]);
+        assert_eq!(m.specular, red, "a metal's F0 is its base colour");
+        assert_eq!(m.diffuse, Vec3::ZERO);
+        let m = base.varied(&[(Input::Roughness, Vec3::splat(2.0)), (Input::Emissive, red)]);
+        assert_eq!((m.roughness, m.emissive, m.specular), (1.0, red, base.specular));
+        assert_eq!(base.varied(&[]), base);
     }
 
     #[test]

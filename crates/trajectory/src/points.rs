@@ -143,6 +143,25 @@ impl PointSamples {
         })
     }
 
+    /// The points `indices` picks, in that order (a point may be picked several
+    /// times), with the same motion: every time sample, velocity and acceleration
+    /// gathered alike. `None` when an index is out of range.
+    #[must_use]
+    pub fn gather(&self, indices: &[u32]) -> Option<Self> {
+        let n = self.len();
+        if indices.iter().any(|&i| i as usize >= n) {
+            return None;
+        }
+        let pick = |values: &[Vec3]| indices.iter().map(|&i| values[i as usize]).collect::<Vec<_>>();
+        Some(Self {
+            spline: self.spline.clone(),
+            positions: self.positions.iter().map(|p| pick(p)).collect(),
+            velocities: self.velocities.as_deref().map(pick),
+            accelerations: self.accelerations.as_deref().map(pick),
+            ..*self
+        })
+    }
+
     /// The same motion with USD `motion:blurScale` applied around `frame` (a time
     /// code): asking for time `t` gives the position at
     /// [`blur_time`]`(frame, t, blur_scale)`. Scale 0 freezes the points at `frame`,
@@ -494,6 +513,26 @@ impl PointEvaluator<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn gathered_points_move_as_the_points_they_pick() {
+        let sampled = PointSamples::new(
+            vec![0.0, 1.0, 3.0],
+            vec![vec![Vec3::X, Vec3::Y], vec![Vec3::Z, Vec3::ONE], vec![Vec3::Y, Vec3::X]],
+        )
+        .expect("valid");
+        let moving = PointSamples::with_velocities(2.0, vec![Vec3::X, Vec3::Y], vec![Vec3::Z, Vec3::X], None, 24.0)
+            .expect("valid")
+            .scaled_about(2.0, 0.5);
+        for s in [sampled, moving] {
+            let g = s.gather(&[1, 0, 1]).expect("in range");
+            assert_eq!(g.len(), 3);
+            for t in [0.0, 0.5, 2.0, 2.7] {
+                assert_eq!([g.eval(0, t), g.eval(1, t), g.eval(2, t)], [s.eval(1, t), s.eval(0, t), s.eval(1, t)]);
+            }
+            assert!(s.gather(&[2]).is_none());
+        }
+    }
 
     #[test]
     fn velocities_and_accelerations_follow_the_formula() {

@@ -154,8 +154,10 @@
 
 mod attr;
 mod crate_check;
+pub mod defaults;
 mod error;
 mod material;
+mod primvars;
 mod reader;
 mod subdivision;
 mod texture;

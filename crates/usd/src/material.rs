@@ -7,7 +7,16 @@ use openusd::schemas::shade;
 use openusd::sdf::{self, Value};
 use openusd::usd::{Prim, SchemaBase, Stage};
 use std::collections::HashMap;
-use streak_scene::{Material, Model};
+use streak_scene::{Input, Material, Model};
+
+/// A material input driven by a `UsdPrimvarReader_*`: the gprim's primvar
+/// `varname`, where it has one; the material holds the reader's fallback for gprims
+/// without it.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct PrimvarInput {
+    pub input: Input,
+    pub varname: String,
+}
 
 /// How many connections an input is followed through before giving up (cycles).
 const MAX_HOPS: usize = 8;
@@ -17,6 +26,8 @@ const MAX_HOPS: usize = 8;
 #[derive(Debug)]
 pub(crate) struct Materials {
     pub list: Vec<Material>,
+    /// Per material, the inputs its primvar readers drive (none for the default).
+    pub primvars: Vec<Vec<PrimvarInput>>,
     /// Material prim paths in the order they were first bound.
     pub paths: Vec<String>,
     index: HashMap<(String, bool), usize>,
@@ -24,7 +35,7 @@ pub(crate) struct Materials {
 
 impl Materials {
     pub fn new() -> Self {
-        Self { list: vec![Material::default()], paths: Vec::new(), index: HashMap::new() }
+        Self { list: vec![Material::default()], primvars: vec![Vec::new()], paths: Vec::new(), index: HashMap::new() }
     }
 
     /// The material index for a gprim at `prim_path`: its nearest `material:binding`
@@ -48,6 +59,11 @@ impl Materials {
             Some(path) => read_material(ctx, stage, path, frame, warnings)?,
             None => None,
         };
+        let mut primvars = Vec::new();
+        if let Some((_, p)) = &mut material {
+            primvars = std::mem::take(p);
+        }
+        let mut material = material.map(|(m, _)| m);
         if target.is_some() && material.is_none() && !hair {
             // Bound to something unusable: share the default.
             self.index.insert(key, 0);
@@ -66,6 +82,7 @@ impl Materials {
             self.paths.push(path.as_str().to_owned());
         }
         self.list.push(material);
+        self.primvars.push(primvars);
         let i = self.list.len() - 1;
         self.index.insert(key, i);
         Ok(i)
@@ -91,15 +108,15 @@ fn binding(ctx: &Ctx, stage: &Stage, prim: &sdf::Path) -> Result<Option<sdf::Pat
     Ok(None)
 }
 
-/// Reads a Material prim's UsdPreviewSurface; `None` (with a warning) when there is
-/// no usable one.
+/// Reads a Material prim's UsdPreviewSurface and the inputs primvar readers drive;
+/// `None` (with a warning) when there is no usable one.
 fn read_material(
     ctx: &Ctx,
     stage: &Stage,
     path: &sdf::Path,
     frame: f64,
     warnings: &mut Vec<String>,
-) -> Result<Option<Material>, crate::UsdError> {
+) -> Result<Option<(Material, Vec<PrimvarInput>)>, crate::UsdError> {
     let p = path.as_str();
     let Some(material) = shade::Material::get(stage, path.clone()).map_err(|e| ctx.usd(p, "material:binding", &e))?
     else {
@@ -120,28 +137,35 @@ fn read_material(
         return Ok(None);
     }
     let prim = shader.prim().clone();
-    let defaults = Material::default();
-    let read = Inputs { ctx, stage, prim: &prim, path: &shader_path, frame };
-    let mut diffuse = read.color("diffuseColor", defaults.diffuse, warnings)?;
-    let emissive = read.color("emissiveColor", defaults.emissive, warnings)?;
-    let roughness = read.scalar("roughness", defaults.roughness, warnings)?.clamp(0.0, 1.0);
-    let specular_workflow = read.scalar("useSpecularWorkflow", 0.0, warnings)? != 0.0;
+    use crate::defaults::preview_surface as fallback;
+    let read = Inputs { ctx, stage, prim: &prim, path: &shader_path, frame, primvars: std::cell::RefCell::default() };
+    let mut diffuse =
+        read.color("diffuseColor", Input::Diffuse, Vec3::from_array(fallback::DIFFUSE_COLOR), warnings)?;
+    let emissive =
+        read.color("emissiveColor", Input::Emissive, Vec3::from_array(fallback::EMISSIVE_COLOR), warnings)?;
+    let roughness = read.scalar("roughness", Some(Input::Roughness), fallback::ROUGHNESS, warnings)?.clamp(0.0, 1.0);
+    let workflow = read.scalar("useSpecularWorkflow", None, fallback::USE_SPECULAR_WORKFLOW as f32, warnings)?;
+    let specular_workflow = workflow != 0.0;
     let specular_authored = read.is_authored("specularColor")?;
-    let mut specular = read.color("specularColor", defaults.specular, warnings)?;
+    let mut specular =
+        read.color("specularColor", Input::Specular, Vec3::from_array(fallback::SPECULAR_COLOR), warnings)?;
     if !specular_workflow && !specular_authored && read.is_authored("metallic")? {
         // Metallic workflow: the dielectric's F0 from `ior` (4 % at the fallback 1.5),
         // tinted by the base colour as it becomes metal. (Without `metallic` or
         // `specularColor` authored the surface stays Lambertian, as before.)
-        let metallic = read.scalar("metallic", 0.0, warnings)?.clamp(0.0, 1.0);
-        let ior = read.scalar("ior", 1.5, warnings)?;
-        let f0 = streak_shade::bsdf::dielectric_f0(if ior.is_finite() && ior >= 1.0 { ior } else { 1.5 });
+        let metallic = read.scalar("metallic", Some(Input::Metallic), fallback::METALLIC, warnings)?.clamp(0.0, 1.0);
+        let ior = read.scalar("ior", None, fallback::IOR, warnings)?;
+        let f0 = streak_shade::bsdf::dielectric_f0(if ior.is_finite() && ior >= 1.0 { ior } else { fallback::IOR });
         specular = Vec3::splat(f0).lerp(diffuse, metallic);
         diffuse *= 1.0 - metallic;
     }
-    let clearcoat = read.scalar("clearcoat", defaults.clearcoat, warnings)?.clamp(0.0, 1.0);
+    let clearcoat = read.scalar("clearcoat", None, fallback::CLEARCOAT, warnings)?.clamp(0.0, 1.0);
     let clearcoat_roughness =
-        read.scalar("clearcoatRoughness", defaults.clearcoat_roughness, warnings)?.clamp(0.0, 1.0);
-    Ok(Some(Material { model: Model::Surface, diffuse, specular, roughness, emissive, clearcoat, clearcoat_roughness }))
+        read.scalar("clearcoatRoughness", None, fallback::CLEARCOAT_ROUGHNESS, warnings)?.clamp(0.0, 1.0);
+    let primvars = read.primvars.into_inner();
+    let material =
+        Material { model: Model::Surface, diffuse, specular, roughness, emissive, clearcoat, clearcoat_roughness };
+    Ok(Some((material, primvars)))
 }
 
 /// The shader behind a Material's surface terminal: the universal `outputs:surface`,
@@ -193,6 +217,8 @@ struct Inputs<'a> {
     prim: &'a Prim,
     path: &'a str,
     frame: f64,
+    /// The inputs found connected to primvar readers so far.
+    primvars: std::cell::RefCell<Vec<PrimvarInput>>,
 }
 
 enum Source {
@@ -204,10 +230,25 @@ enum Source {
         fallback: Option<Value>,
         channel: usize,
     },
+    /// Connected to a `UsdPrimvarReader_*` reading `varname`, whose fallback is
+    /// `fallback`.
+    Primvar {
+        varname: String,
+        fallback: Option<Value>,
+        reader: String,
+    },
     None,
 }
 
 impl Inputs<'_> {
+    fn fallback_error(&self, reader: &str, v: &Value) -> crate::UsdError {
+        self.ctx.invalid(
+            reader,
+            "inputs:fallback",
+            format!("expected a finite number or vector, got {}", values::kind(v)),
+        )
+    }
+
     fn is_authored(&self, base: &str) -> Result<bool, crate::UsdError> {
         Ok(!matches!(self.resolve(base)?, Source::None))
     }
@@ -237,6 +278,20 @@ impl Inputs<'_> {
                     None => Attr::new(self.ctx, &source_prim, &source_path, "inputs:fallback").at(self.frame)?,
                 };
                 let id = tex.id().map_err(|e| self.ctx.usd(&source_path, "info:id", &e))?.unwrap_or_default();
+                if id.starts_with("UsdPrimvarReader_") {
+                    let reader = Inputs {
+                        prim: &source_prim,
+                        path: &source_path,
+                        primvars: std::cell::RefCell::default(),
+                        ..*self
+                    };
+                    let varname = match reader.resolve("varname")? {
+                        Source::Value(v) => values::token(&v).unwrap_or_default().to_owned(),
+                        _ => String::new(),
+                    };
+                    let fallback = Attr::new(self.ctx, &source_prim, &source_path, "inputs:fallback").at(self.frame)?;
+                    return Ok(Source::Primvar { varname, fallback, reader: source_path });
+                }
                 let what = if id == "UsdUVTexture" {
                     let file = Attr::new(self.ctx, &source_prim, &source_path, "inputs:file")
                         .at(self.frame)?
@@ -269,10 +324,28 @@ impl Inputs<'_> {
         Ok(Source::None)
     }
 
-    fn color(&self, base: &str, default: Vec3, warnings: &mut Vec<String>) -> Result<Vec3, crate::UsdError> {
+    fn color(
+        &self,
+        base: &str,
+        input: Input,
+        default: Vec3,
+        warnings: &mut Vec<String>,
+    ) -> Result<Vec3, crate::UsdError> {
         let value = match self.resolve(base)? {
             Source::None => return Ok(default),
             Source::Value(v) => v,
+            Source::Primvar { varname, fallback, reader } => {
+                let zero = crate::defaults::primvar_reader::FALLBACK;
+                let used = match fallback.as_ref() {
+                    None => Vec3::new(zero[0], zero[1], zero[2]),
+                    Some(v) => match values::primvar_values(v).and_then(|a| a.first().copied()) {
+                        Some(c) if c.is_finite() => c,
+                        _ => return Err(self.fallback_error(&reader, v)),
+                    },
+                };
+                self.primvars.borrow_mut().push(PrimvarInput { input, varname });
+                return Ok(used);
+            }
             Source::Shader { what, fallback, .. } => {
                 let used = fallback.as_ref().and_then(values::vec4_rgb).map_or(default, |c| c.as_vec3());
                 warnings.push(format!(
@@ -293,10 +366,33 @@ impl Inputs<'_> {
         }
     }
 
-    fn scalar(&self, base: &str, default: f32, warnings: &mut Vec<String>) -> Result<f32, crate::UsdError> {
+    fn scalar(
+        &self,
+        base: &str,
+        input: Option<Input>,
+        default: f32,
+        warnings: &mut Vec<String>,
+    ) -> Result<f32, crate::UsdError> {
         let value = match self.resolve(base)? {
             Source::None => return Ok(default),
             Source::Value(v) => v,
+            Source::Primvar { varname, fallback, reader } => {
+                let used = match fallback.as_ref() {
+                    None => crate::defaults::primvar_reader::FALLBACK[0],
+                    Some(v) => match values::scalar(v).or_else(|| values::component(v, 0)) {
+                        Some(x) if x.is_finite() => x as f32,
+                        _ => return Err(self.fallback_error(&reader, v)),
+                    },
+                };
+                match input {
+                    Some(input) => self.primvars.borrow_mut().push(PrimvarInput { input, varname }),
+                    None => warnings.push(format!(
+                        "{}: inputs:{base} is connected to a primvar reader, which is not supported there; using {used}",
+                        self.path
+                    )),
+                }
+                return Ok(used);
+            }
             Source::Shader { what, fallback, channel } => {
                 let used = fallback
                     .as_ref()

@@ -1,7 +1,9 @@
 //! The one pass over a composed stage that produces a [`Scene`].
 
 use crate::attr::{Attr, Ctx};
+use crate::defaults;
 use crate::material::Materials;
+use crate::primvars::{self, Corner, Primvar, Topology};
 use crate::xform::local_ops;
 use crate::{LoadOptions, LoadReport, Loaded, UsdError, subdivision, values};
 use glam::{DVec3, Vec3};
@@ -11,7 +13,8 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
 use streak_scene::{
-    Camera, ConformPolicy, Curves, Light, Mesh, PointSamples, ProjectionMode, Scene, SceneError, vertex_normals,
+    Camera, ConformPolicy, Curves, Headlight, Input, Light, Mesh, PointSamples, ProjectionMode, Scene, SceneError,
+    VertexInput, vertex_normals,
 };
 use streak_surface::Scheme;
 use streak_trajectory::{AnimatedOp, AnimatedTransform, XformOp};
@@ -38,6 +41,10 @@ const UNSUPPORTED: &[&str] = &[
     "PluginLight",
     "Skeleton",
 ];
+
+/// The light types streak renders.
+const LIGHTS: &[&str] =
+    &["DistantLight", "SphereLight", "RectLight", "DiskLight", "CylinderLight", "DomeLight", "DomeLight_1"];
 
 /// Prim types that are not `Xformable`: their `xformOp`s (if any) do not apply.
 const NOT_XFORMABLE: &[&str] = &[
@@ -72,7 +79,12 @@ struct Inherited {
 
 impl Default for Inherited {
     fn default() -> Self {
-        Self { hidden: false, purpose_hidden: false, invisible: false, blur_scale: 1.0 }
+        Self {
+            hidden: false,
+            purpose_hidden: false,
+            invisible: false,
+            blur_scale: defaults::imageable::BLUR_SCALE as f32,
+        }
     }
 }
 
@@ -100,7 +112,7 @@ pub(crate) fn read(stage: &Stage, file: &str, options: &LoadOptions) -> Result<L
         return Err(ctx.parse(format!("frame {frame} is not a finite time code")));
     }
     let tcps = stage.time_codes_per_second();
-    let tcps = if tcps.is_finite() && tcps > 0.0 { tcps } else { 24.0 };
+    let tcps = if tcps.is_finite() && tcps > 0.0 { tcps } else { defaults::stage::TIME_CODES_PER_SECOND };
     let z_up = stage
         .stage_metadata("upAxis")
         .map_err(|e| ctx.parse(format!("upAxis: {e:#}")))?
@@ -149,6 +161,7 @@ impl Reader<'_> {
         let mut light_motion = Vec::new();
         let mut light_paths = Vec::new();
         let mut settings: Vec<sdf::Path> = Vec::new();
+        let mut light_prims = 0usize;
 
         for path in &paths {
             let prim = self.stage.prim(path.clone());
@@ -163,14 +176,18 @@ impl Reader<'_> {
             let state = self.inherit(&prim, p, parent)?;
             inherited.insert(path.clone(), state);
 
+            if LIGHTS.contains(&type_name.as_str()) {
+                // Visible or not: a stage whose lights are all off stays dark.
+                light_prims += 1;
+            }
             match type_name.as_str() {
                 "Camera" => cameras.push(path.clone()),
                 "RenderSettings" => settings.push(path.clone()),
                 _ if state.hidden => {}
                 "Mesh" => {
                     if let Some((mesh, cage)) = self.mesh(&prim, path, state)? {
-                        if let Some((cage, options)) = cage {
-                            subdivided.push(subdivision::Pending { mesh: meshes.len(), cage, options });
+                        if let Some(((cage, options), primvars)) = cage {
+                            subdivided.push(subdivision::Pending { mesh: meshes.len(), cage, options, primvars });
                         }
                         meshes.push(mesh);
                     }
@@ -180,8 +197,7 @@ impl Reader<'_> {
                         curves.push(c);
                     }
                 }
-                "DistantLight" | "SphereLight" | "RectLight" | "DiskLight" | "CylinderLight" | "DomeLight"
-                | "DomeLight_1" => {
+                t if LIGHTS.contains(&t) => {
                     let light = self.light(&prim, path, &type_name)?;
                     // A light whose transform is animated moves during the shutter: keep
                     // it in its own space with its transform, for the renderer to place.
@@ -266,9 +282,18 @@ impl Reader<'_> {
             motion_blur,
             aspect_ratio_conform_policy: conform,
             pixel_aspect_ratio,
+            headlight: None,
         };
         subdivision::refine(&mut scene, subdivided, &options.dicing, &mut self.warnings)
             .map_err(|e| self.ctx.invalid(&e.prim, "points", e.message))?;
+        if light_prims == 0 {
+            // usdview's convention: a stage without lights is seen by a headlight.
+            scene.headlight = Some(Headlight::default());
+            self.warnings.push(format!(
+                "{}: the stage has no lights; lighting it with a headlight along the camera's view",
+                self.ctx.file
+            ));
+        }
         let mesh_count = scene.meshes.len();
         let curve_segments: usize = curves
             .iter()
@@ -291,6 +316,7 @@ impl Reader<'_> {
                             triangles: Vec::new(),
                             material: 0,
                             blur_scale: c.blur_scale,
+                            inputs: Vec::new(),
                         });
                     }
                     let eye = scene.framing_camera().world_from_camera.eval(self.frame).transform_point3(Vec3::ZERO);
@@ -466,7 +492,7 @@ impl Reader<'_> {
         prim: &Prim,
         path: &sdf::Path,
         state: Inherited,
-    ) -> Result<Option<(Mesh, Option<subdivision::Tagged>)>, UsdError> {
+    ) -> Result<Option<(Mesh, Option<(subdivision::Tagged, subdivision::Primvars)>)>, UsdError> {
         let p = path.as_str();
         let ctx = self.ctx.clone();
         let points_attr = Attr::new(&ctx, prim, p, "points");
@@ -491,7 +517,7 @@ impl Reader<'_> {
                 _ => return Err(orientation.invalid("expected rightHanded or leftHanded")),
             },
         };
-        let (triangles, degenerate) =
+        let (triangles, corners, degenerate) =
             triangulate(&counts_attr, &indices_attr, &counts, &indices, &holes, n, left_handed)?;
         if degenerate > 0 {
             self.warnings
@@ -529,7 +555,7 @@ impl Reader<'_> {
 
         let normals = self.normals(prim, p, &points, &triangles)?;
         let scheme = Attr::new(&ctx, prim, p, "subdivisionScheme").at(self.frame)?;
-        let scheme = scheme.as_ref().and_then(values::token).unwrap_or("catmullClark");
+        let scheme = scheme.as_ref().and_then(values::token).unwrap_or(defaults::mesh::SUBDIVISION_SCHEME);
         let surface_scheme = match scheme {
             "catmullClark" => Some(Scheme::CatmullClark),
             "loop" => Some(Scheme::Loop),
@@ -558,17 +584,63 @@ impl Reader<'_> {
         }
         let material = self.materials.bound(&ctx, self.stage, path, self.frame, false, &mut self.warnings)?;
         let world_from_object = self.world_of(path)?;
+
+        // Primvars: displayColor for meshes without a (usable) material, else the
+        // ones its primvar readers read; per-face and per-face-vertex values split
+        // the points they differ on.
+        let wanted: Vec<(Input, String)> = if material == 0 {
+            vec![(Input::Diffuse, "displayColor".to_owned())]
+        } else {
+            self.materials.primvars[material].iter().map(|pv| (pv.input, pv.varname.clone())).collect()
+        };
+        let topology = Topology { faces: counts.len(), face_vertices: indices.len(), points: n };
+        let mut read = Vec::new();
+        for (input, name) in wanted {
+            if name.is_empty() {
+                continue;
+            }
+            if let Some(primvar) = Primvar::read(&ctx, prim, p, &name, self.frame, topology)? {
+                read.push((input, primvar));
+            }
+        }
+        // A subdivision surface carries its primvars through its refinement
+        // (subdivision::refine); a polygon mesh splits its points here.
+        let deferred: subdivision::Primvars = if cage.is_some() {
+            std::mem::take(&mut read)
+                .into_iter()
+                .map(|(input, primvar)| (input, primvar.name.clone(), primvar.refinable(&counts, n)))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let refs: Vec<&Primvar> = read.iter().map(|(_, pv)| pv).collect();
+        let split = primvars::split(&corners, n, &refs);
+        let (points, normals) = match &split.points {
+            None => (points, normals),
+            Some(origin) => {
+                // Cannot fail: the split's points are mesh points.
+                let gather =
+                    |s: &PointSamples| s.gather(origin).ok_or_else(|| points_attr.invalid("point out of range"));
+                (gather(&points)?, gather(&normals)?)
+            }
+        };
+        let inputs = read
+            .into_iter()
+            .zip(split.values)
+            .map(|((input, primvar), values)| VertexInput { input, values, primvar: primvar.name })
+            .collect();
         let mesh = Mesh {
             path: p.to_owned(),
             points,
             normals: Some(normals),
             tangents: None,
             world_from_object,
-            triangles,
+            triangles: split.triangles,
             material,
             blur_scale: state.blur_scale,
+            inputs,
         };
-        Ok(Some((mesh, cage)))
+        Ok(Some((mesh, cage.map(|c| (c, deferred)))))
     }
 
     /// Authored per-point normals, else smooth normals computed from the triangles.
@@ -583,7 +655,8 @@ impl Reader<'_> {
         let primvar = Attr::new(&ctx, prim, p, "primvars:normals");
         let plain = Attr::new(&ctx, prim, p, "normals");
         let (attr, indexed) = if primvar.at(self.frame)?.is_some() { (primvar, true) } else { (plain, false) };
-        let interpolation = attr.metadata_token("interpolation")?.unwrap_or_else(|| "vertex".to_owned());
+        let interpolation =
+            attr.metadata_token("interpolation")?.unwrap_or_else(|| defaults::mesh::NORMALS_INTERPOLATION.to_owned());
         if !matches!(interpolation.as_str(), "vertex" | "varying") {
             return Ok(vertex_normals(points, triangles));
         }
@@ -697,29 +770,29 @@ impl Reader<'_> {
         let prim = self.stage.prim(path.clone());
         let p = path.as_str();
         let ctx = self.ctx.clone();
-        let fallback = Camera::default();
+        use defaults::camera as fallback;
         let number = |name: &str, default: f64| -> Result<f64, UsdError> {
             Ok(Attr::new(&ctx, &prim, p, name).scalar_at(self.frame)?.unwrap_or(default))
         };
-        let focal_length = number("focalLength", fallback.focal_length.into())? as f32;
-        let horizontal_aperture = number("horizontalAperture", fallback.horizontal_aperture.into())? as f32;
-        let vertical_aperture = number("verticalAperture", fallback.vertical_aperture.into())? as f32;
+        let focal_length = number("focalLength", fallback::FOCAL_LENGTH.into())? as f32;
+        let horizontal_aperture = number("horizontalAperture", fallback::HORIZONTAL_APERTURE.into())? as f32;
+        let vertical_aperture = number("verticalAperture", fallback::VERTICAL_APERTURE.into())? as f32;
         let horizontal_aperture_offset =
-            number("horizontalApertureOffset", fallback.horizontal_aperture_offset.into())? as f32;
+            number("horizontalApertureOffset", fallback::HORIZONTAL_APERTURE_OFFSET.into())? as f32;
         let vertical_aperture_offset =
-            number("verticalApertureOffset", fallback.vertical_aperture_offset.into())? as f32;
-        let shutter_open = number("shutter:open", fallback.shutter_open)?;
-        let shutter_close = number("shutter:close", fallback.shutter_close)?;
+            number("verticalApertureOffset", fallback::VERTICAL_APERTURE_OFFSET.into())? as f32;
+        let shutter_open = number("shutter:open", fallback::SHUTTER_OPEN)?;
+        let shutter_close = number("shutter:close", fallback::SHUTTER_CLOSE)?;
         let clipping = Attr::new(&ctx, &prim, p, "clippingRange");
         let [near, far] = clipping
             .convert_at(self.frame, "a float2", values::vec2)?
-            .unwrap_or(fallback.clipping_range.map(f64::from));
+            .unwrap_or(fallback::CLIPPING_RANGE.map(f64::from));
         if !(near.is_finite() && far.is_finite() && near > 0.0 && far > near) {
             return Err(clipping.invalid(format!("({near}, {far}) is not a range 0 < near < far")));
         }
         let projection_attr = Attr::new(&ctx, &prim, p, "projection");
         let projection = match projection_attr.at(self.frame)? {
-            None => fallback.projection,
+            None => ProjectionMode::Perspective,
             Some(v) => match values::token(&v) {
                 Some("perspective") => ProjectionMode::Perspective,
                 Some("orthographic") => ProjectionMode::Orthographic,
@@ -808,11 +881,12 @@ impl Reader<'_> {
             }
         };
         let distant = type_name == "DistantLight";
-        // UsdLux's schema fallbacks: DistantLight 50000 (sunlight), other lights 1.
-        let intensity = number("intensity", if distant { 50000.0 } else { 1.0 })?;
-        let exposure = number("exposure", 0.0)?;
+        use defaults::light as fallback;
+        let intensity =
+            number("intensity", f64::from(if distant { fallback::DISTANT_INTENSITY } else { fallback::INTENSITY }))?;
+        let exposure = number("exposure", fallback::EXPOSURE.into())?;
         let color = match input("color")? {
-            None => Vec3::ONE,
+            None => Vec3::from_array(fallback::COLOR),
             Some((v, attr)) => match values::vec3(&v) {
                 Some(c) if c.is_finite() => c.as_vec3(),
                 _ => return Err(attr.invalid(format!("expected a finite color3f, got {}", values::kind(&v)))),
@@ -827,16 +901,16 @@ impl Reader<'_> {
         };
         // UsdLuxLightAPI: a black body's colour multiplies `color` when enabled
         // (colorTemperature's fallback is 6500 K).
-        let color = if flag(input("enableColorTemperature")?, false)? {
-            color * streak_shade::blackbody(number("colorTemperature", 6500.0)?)
+        let color = if flag(input("enableColorTemperature")?, fallback::ENABLE_COLOR_TEMPERATURE)? {
+            color * streak_shade::blackbody(number("colorTemperature", fallback::COLOR_TEMPERATURE.into())?)
         } else {
             color
         };
         // UsdLuxShadowAPI's `inputs:shadow:enable`, true by default.
-        let shadows = flag(input("shadow:enable")?, true)?;
+        let shadows = flag(input("shadow:enable")?, fallback::SHADOW_ENABLE)?;
         // UsdLuxLightAPI's `inputs:normalize` (false by default) divides the radiance
         // by the world-space surface area.
-        let normalize = flag(input("normalize")?, false)?;
+        let normalize = flag(input("normalize")?, fallback::NORMALIZE)?;
         let length = |base: &str, default: f64| -> Result<f32, UsdError> {
             let x = number(base, default)?;
             if x >= 0.0 {
@@ -850,11 +924,14 @@ impl Reader<'_> {
         let light = match type_name {
             "DistantLight" => {
                 // inputs:angle: the angular diameter in degrees, 0.53 by default (the sun).
-                let angle = number("angle", 0.53)?;
+                let angle = number("angle", fallback::DISTANT_ANGLE.into())?;
                 Light::distant(axis(DVec3::NEG_Z), color, intensity, exposure).with_angle(angle)
             }
             "RectLight" => {
-                let (w, h) = (f64::from(length("width", 1.0)?), f64::from(length("height", 1.0)?));
+                let (w, h) = (
+                    f64::from(length("width", fallback::RECT_WIDTH.into())?),
+                    f64::from(length("height", fallback::RECT_HEIGHT.into())?),
+                );
                 if input("texture:file")?.is_some() {
                     warnings.push(format!("{p}: RectLight texture:file is not supported; using inputs:color"));
                 }
@@ -869,12 +946,15 @@ impl Reader<'_> {
                 }
             }
             "DiskLight" => {
-                let r = f64::from(length("radius", 0.5)?);
+                let r = f64::from(length("radius", fallback::DISK_RADIUS.into())?);
                 let radiance = color * intensity * exposure.exp2();
                 Light::Disk { center, u: axis(DVec3::X * r), v: axis(DVec3::Y * r), radiance, normalize, shadows }
             }
             "CylinderLight" => {
-                let (l, r) = (f64::from(length("length", 1.0)?), f64::from(length("radius", 0.5)?));
+                let (l, r) = (
+                    f64::from(length("length", fallback::CYLINDER_LENGTH.into())?),
+                    f64::from(length("radius", fallback::CYLINDER_RADIUS.into())?),
+                );
                 // treatAsLine: UsdLux's hint that the cylinder may be a line; the
                 // cylinder itself is as good an answer and keeps its power.
                 let radiance = color * intensity * exposure.exp2();
@@ -922,9 +1002,10 @@ impl Reader<'_> {
                 // SphereLight's `treatAsPoint` (false by default) allows a point
                 // approximation.
                 let treat_as_point = Attr::new(&ctx, prim, p, "treatAsPoint");
-                let point = flag(treat_as_point.at(self.frame)?.map(|v| (v, treat_as_point)), false)?;
+                let point =
+                    flag(treat_as_point.at(self.frame)?.map(|v| (v, treat_as_point)), fallback::TREAT_AS_POINT)?;
                 let radius = match input("radius")? {
-                    None => 0.5,
+                    None => fallback::SPHERE_RADIUS,
                     Some((v, attr)) => match values::scalar(&v) {
                         Some(r) if r.is_finite() && r >= 0.0 => r as f32,
                         Some(r) => return Err(attr.invalid(format!("{r} is not a finite radius >= 0"))),
@@ -953,7 +1034,8 @@ fn check_len(attr: &Attr<'_>, found: usize, points: usize) -> Result<(), UsdErro
 
 /// Fan-triangulates polygons (`(v0, vi, vi+1)`), skipping holes and faces with fewer
 /// than three vertices (returned as a count). Left-handed meshes get their winding
-/// flipped so that every triangle is counter-clockwise seen from its front.
+/// flipped so that every triangle is counter-clockwise seen from its front. Each
+/// triangle's corners say which face and face-vertex they come from (for primvars).
 fn triangulate(
     counts_attr: &Attr<'_>,
     indices_attr: &Attr<'_>,
@@ -962,7 +1044,7 @@ fn triangulate(
     holes: &[i64],
     points: usize,
     left_handed: bool,
-) -> Result<(Vec<[u32; 3]>, usize), UsdError> {
+) -> Result<(Vec<[u32; 3]>, Vec<[Corner; 3]>, usize), UsdError> {
     let mut total: u64 = 0;
     for &c in counts {
         if c < 0 {
@@ -988,6 +1070,7 @@ fn triangulate(
         }
     }
     let mut triangles = Vec::with_capacity(verts.len().saturating_sub(2 * counts.len()));
+    let mut corners = Vec::with_capacity(triangles.capacity());
     let mut degenerate = 0;
     let mut start = 0usize;
     for (face, &c) in counts.iter().enumerate() {
@@ -1001,10 +1084,13 @@ fn triangulate(
         if hole[face] {
             continue;
         }
+        let corner = |k: usize| Corner { face: face as u32, face_vertex: (start - c + k) as u32, point: face_verts[k] };
         for k in 1..c - 1 {
             let (a, b, d) = (face_verts[0], face_verts[k], face_verts[k + 1]);
             triangles.push(if left_handed { [a, d, b] } else { [a, b, d] });
+            let (a, b, d) = (corner(0), corner(k), corner(k + 1));
+            corners.push(if left_handed { [a, d, b] } else { [a, b, d] });
         }
     }
-    Ok((triangles, degenerate))
+    Ok((triangles, corners, degenerate))
 }

@@ -5,10 +5,11 @@
 //! its limit surface with limit normals.
 
 use crate::attr::{Attr, Ctx};
+use crate::primvars::{self, Corner, Interpolation, Primvar, Refinable};
 use crate::{Dicing, UsdError, values};
 use glam::Vec3;
 use openusd::usd::Prim;
-use streak_scene::{PointSamples, Scene};
+use streak_scene::{Input, PointSamples, Scene, VertexInput};
 use streak_surface::{Boundary, Cage, Options, Scheme, Surface, SurfaceError, TriangleRule};
 
 /// The most faces one mesh is refined to (about a million triangles), whatever the
@@ -18,12 +19,17 @@ pub const MAX_REFINED_FACES: usize = 1 << 19;
 /// A subdivision mesh's cage and rules, read with its control mesh.
 pub(crate) type Tagged = (Cage, Options);
 
+/// A subdivision mesh's primvars (material input, attribute name, values), carried
+/// through its refinement.
+pub(crate) type Primvars = Vec<(Input, String, Refinable)>;
+
 /// A control mesh waiting for the camera.
 pub(crate) struct Pending {
     /// Index into the scene's meshes.
     pub mesh: usize,
     pub cage: Cage,
     pub options: Options,
+    pub primvars: Primvars,
 }
 
 /// `faceVaryingLinearInterpolation` tokens (UsdGeomMesh); streak carries no
@@ -165,7 +171,7 @@ pub(crate) fn refine(
     let time = if scene.motion_blur { camera.shutter_time(scene.frame, shade_time) } else { scene.frame };
     let camera_from_world = camera.world_from_camera.eval(time).inverse();
     let rate = if dicing.shading_rate.is_finite() && dicing.shading_rate > 0.0 { dicing.shading_rate } else { 1.0 };
-    for Pending { mesh, cage, options } in pending {
+    for Pending { mesh, cage, options, primvars } in pending {
         let Some(mesh) = scene.meshes.get_mut(mesh) else { continue };
         // The longest control edge on screen at the shading moment (an edge behind
         // the camera counts as at the near plane).
@@ -233,11 +239,79 @@ pub(crate) fn refine(
         };
         let normals = if points.velocities().is_some() { normals.into_iter().take(1).collect() } else { normals };
         let normal_times = if points.velocities().is_some() { vec![times[0]] } else { times };
-        mesh.normals = Some(PointSamples::new(normal_times, normals).map_err(error)?);
-        mesh.points = refined;
-        mesh.triangles = surface.triangles().to_vec();
+        let normals = PointSamples::new(normal_times, normals).map_err(error)?;
+        if primvars.is_empty() {
+            mesh.normals = Some(normals.into());
+            mesh.points = refined.into();
+            mesh.triangles = surface.triangles().to_vec().into();
+            continue;
+        }
+        // Primvars: per-point values refined as the points are, per-face values kept
+        // by the faces refined from their face (splitting the vertices between faces
+        // of different values).
+        let Some(faces) = triangle_faces(&cage, &options, &surface) else {
+            warnings.push(format!("{}: primvars could not follow the refinement; drawing the control mesh", mesh.path));
+            continue;
+        };
+        let corners: Vec<[Corner; 3]> = surface
+            .triangles()
+            .iter()
+            .zip(&faces)
+            .map(|(t, &f)| t.map(|o| Corner { face: f, face_vertex: 0, point: o }))
+            .collect();
+        let carried: Vec<(Input, Primvar)> = primvars
+            .into_iter()
+            .map(|(input, name, values)| {
+                let primvar = match values {
+                    Refinable::Constant(v) => Primvar::new(name, Interpolation::Constant, vec![v]),
+                    Refinable::PerPoint(v) => Primvar::new(name, Interpolation::Vertex, surface.refine_values(&v)),
+                    Refinable::PerFace(v) => Primvar::new(name, Interpolation::Uniform, v),
+                };
+                (input, primvar)
+            })
+            .collect();
+        let refs: Vec<&Primvar> = carried.iter().map(|(_, p)| p).collect();
+        let split = primvars::split(&corners, surface.vertex_count(), &refs);
+        let (points, normals) = match &split.points {
+            None => (refined, normals),
+            Some(origin) => {
+                let missing = || SurfaceRefineError { prim: mesh.path.clone(), message: "vertex out of range".into() };
+                (refined.gather(origin).ok_or_else(missing)?, normals.gather(origin).ok_or_else(missing)?)
+            }
+        };
+        let inputs: Vec<VertexInput> = carried
+            .into_iter()
+            .zip(split.values)
+            .map(|((input, primvar), values)| VertexInput { input, values, primvar: primvar.name })
+            .collect();
+        mesh.normals = Some(normals.into());
+        mesh.points = points.into();
+        mesh.triangles = split.triangles.into();
+        mesh.inputs = inputs.into();
     }
     Ok(())
+}
+
+/// The cage face each of `surface`'s triangles is refined from: every level cuts
+/// a Catmull-Clark n-gon into n quads (a Loop triangle into 4 triangles), children
+/// in their parent's order, and the finest faces are fanned into triangles, holes
+/// left out. `None` when the count does not come out (faces made holes by the
+/// boundary rule).
+fn triangle_faces(cage: &Cage, options: &Options, surface: &Surface) -> Option<Vec<u32>> {
+    let levels = u32::from(surface.levels());
+    let holes: std::collections::HashSet<u32> = cage.holes.iter().copied().collect();
+    let mut faces = Vec::with_capacity(surface.triangles().len());
+    for (f, &n) in cage.face_counts.iter().enumerate() {
+        let triangles = match (options.scheme, levels) {
+            (_, 0) => n as usize - 2,
+            (Scheme::CatmullClark, l) => n as usize * 4usize.pow(l - 1) * 2,
+            (Scheme::Loop, l) => 4usize.pow(l),
+        };
+        if !holes.contains(&(f as u32)) {
+            faces.extend(std::iter::repeat_n(f as u32, triangles));
+        }
+    }
+    (faces.len() == surface.triangles().len()).then_some(faces)
 }
 
 /// A refined mesh whose points the trajectory rejects (cannot happen for finite

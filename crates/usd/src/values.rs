@@ -121,6 +121,35 @@ pub(crate) fn matrix(v: &Value) -> Option<DMat4> {
     }
 }
 
+/// A primvar's values as 3-vectors: floats splatted (`x` is the value), 2-vectors
+/// with `z = 0`, 4-vectors without `w`. Single values are arrays of one.
+pub(crate) fn primvar_values(v: &Value) -> Option<Vec<Vec3>> {
+    let h = |x: &openusd::gf::f16| x.to_f32();
+    Some(match v {
+        Value::FloatVec(a) => a.iter().map(|&x| Vec3::splat(x)).collect(),
+        Value::DoubleVec(a) => a.iter().map(|&x| Vec3::splat(x as f32)).collect(),
+        Value::HalfVec(a) => a.iter().map(|x| Vec3::splat(h(x))).collect(),
+        Value::Vec2fVec(a) => a.iter().map(|p| Vec3::new(p.x, p.y, 0.0)).collect(),
+        Value::Vec2dVec(a) => a.iter().map(|p| Vec3::new(p.x as f32, p.y as f32, 0.0)).collect(),
+        Value::Vec2hVec(a) => a.iter().map(|p| Vec3::new(h(&p.x), h(&p.y), 0.0)).collect(),
+        Value::Vec4fVec(a) => a.iter().map(|p| Vec3::new(p.x, p.y, p.z)).collect(),
+        Value::Vec4dVec(a) => a.iter().map(|p| Vec3::new(p.x as f32, p.y as f32, p.z as f32)).collect(),
+        Value::Vec4hVec(a) => a.iter().map(|p| Vec3::new(h(&p.x), h(&p.y), h(&p.z))).collect(),
+        other => match vec3_array(other) {
+            Some(a) => a,
+            None => vec![
+                vec4_rgb(other)
+                    .map(|c| c.as_vec3())
+                    .or_else(|| {
+                        let [x, y] = vec2(other)?;
+                        Some(Vec3::new(x as f32, y as f32, 0.0))
+                    })
+                    .or_else(|| scalar(other).map(|x| Vec3::splat(x as f32)))?,
+            ],
+        },
+    })
+}
+
 pub(crate) fn vec3_array(v: &Value) -> Option<Vec<Vec3>> {
     Some(match v {
         Value::Vec3fVec(a) => a.iter().map(|p| Vec3::new(p.x, p.y, p.z)).collect(),

@@ -24,6 +24,7 @@ pub fn mesh(points: PointSamples, triangles: Vec<[u32; 3]>, material: usize) -> 
         triangles,
         material,
         blur_scale: 1.0,
+        inputs: Vec::new(),
     }
 }
 

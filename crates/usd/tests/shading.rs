@@ -1,0 +1,283 @@
+//! What a stage without a full shading setup looks like: the default light, and
+//! primvars (`displayColor` with every interpolation and indices, and the primvars
+//! `UsdPrimvarReader_*` shaders feed into material inputs), checked on the data and
+//! on rendered pixels.
+//!
+//! The scenes are seen by an orthographic camera looking down -Z at quads in the
+//! z = 0 plane, so the headlight (irradiance pi along the view) makes a Lambertian
+//! surface render exactly its diffuse colour.
+
+use glam::Vec3;
+use std::path::PathBuf;
+use streak_render::{RenderOptions, render};
+use streak_scene::{Input, Scene};
+use streak_usd::{LoadOptions, Loaded, load};
+
+const W: u32 = 32;
+const H: u32 = 24;
+
+struct Dir(PathBuf);
+
+impl Dir {
+    fn new(name: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("streak-usd-shading-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        Self(dir)
+    }
+
+    fn load(&self, body: &str) -> Loaded {
+        let file = self.0.join("scene.usda");
+        std::fs::write(&file, format!("#usda 1.0\n{CAMERA}\n{body}")).expect("write");
+        load(&file, &LoadOptions::default()).unwrap_or_else(|e| panic!("loads: {e}"))
+    }
+}
+
+impl Drop for Dir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// 4 x 3 units seen by 32 x 24 pixels: 8 pixels per unit.
+const CAMERA: &str = r#"
+def Camera "Cam" {
+    token projection = "orthographic"
+    float horizontalAperture = 40
+    float verticalAperture = 30
+    float2 clippingRange = (0.1, 100)
+    double3 xformOp:translate = (0, 0, 5)
+    uniform token[] xformOpOrder = ["xformOp:translate"]
+}
+"#;
+
+/// Two unit-height quads side by side filling the view: faces 0 (x < 0) and 1
+/// (x > 0), points 0 1 2 along the bottom and 3 4 5 along the top.
+fn quads(name: &str, extra: &str) -> String {
+    format!(
+        r#"
+def Mesh "{name}" {{
+    point3f[] points = [(-2, -1.5, 0), (0, -1.5, 0), (2, -1.5, 0), (-2, 1.5, 0), (0, 1.5, 0), (2, 1.5, 0)]
+    int[] faceVertexCounts = [4, 4]
+    int[] faceVertexIndices = [0, 1, 4, 3, 1, 2, 5, 4]
+    uniform token subdivisionScheme = "none"
+    {extra}
+}}
+"#
+    )
+}
+
+fn render_rgb(scene: &Scene) -> Vec<[f32; 3]> {
+    let options =
+        RenderOptions { width: W, height: H, spp: 16, time_slices: 1, threads: Some(2), ..RenderOptions::default() };
+    let out = render(scene, &options, &|_, _| {}).expect("renders");
+    out.film.rgba.iter().map(|p| [p[0], p[1], p[2]]).collect()
+}
+
+fn pixel(image: &[[f32; 3]], x: u32, y: u32) -> Vec3 {
+    Vec3::from_array(image[(y * W + x) as usize])
+}
+
+fn assert_close(got: Vec3, want: Vec3, what: &str) {
+    assert!((got - want).abs().max_element() < 2e-3, "{what}: {got} vs {want}");
+}
+
+const RED: Vec3 = Vec3::new(1.0, 0.0, 0.0);
+const GREEN: Vec3 = Vec3::new(0.0, 1.0, 0.0);
+const BLUE: Vec3 = Vec3::new(0.0, 0.0, 1.0);
+
+#[test]
+fn a_stage_without_lights_is_lit_by_a_headlight_with_one_warning() {
+    let dir = Dir::new("headlight");
+    let Loaded { mut scene, report } = dir.load(&quads("Quads", ""));
+    assert!(scene.headlight.is_some());
+    assert!(scene.lights.is_empty());
+    let lines: Vec<&String> = report.warnings.iter().filter(|w| w.contains("headlight")).collect();
+    assert_eq!(lines.len(), 1, "{:?}", report.warnings);
+    // The headlight travels along the camera's view.
+    let camera = scene.camera.clone().expect("camera");
+    let lights = scene.lights_at(&camera, scene.frame);
+    assert!(matches!(lights[..], [streak_scene::Light::Distant { direction, shadows: false, .. }]
+        if (direction - Vec3::NEG_Z).length() < 1e-6));
+    // Lit: the default grey 0.18 exactly, facing the camera.
+    let lit = render_rgb(&scene);
+    assert_close(pixel(&lit, 8, 12), Vec3::splat(0.18), "headlit grey");
+    // --no-default-light: dark.
+    scene.headlight = None;
+    assert!(render_rgb(&scene).iter().all(|p| *p == [0.0; 3]));
+}
+
+#[test]
+fn a_stage_whose_lights_are_all_off_stays_dark() {
+    let dir = Dir::new("off");
+    let lights = r#"
+def DistantLight "Sun" { token visibility = "invisible" }
+def SphereLight "Bulb" {
+    float inputs:intensity = 0
+    double3 xformOp:translate = (0, 0, 3)
+    uniform token[] xformOpOrder = ["xformOp:translate"]
+}
+"#;
+    let Loaded { scene, report } = dir.load(&format!("{lights}{}", quads("Quads", "")));
+    assert!(scene.headlight.is_none(), "the stage has lights");
+    assert!(!report.warnings.iter().any(|w| w.contains("headlight")));
+    assert!(render_rgb(&scene).iter().all(|p| *p == [0.0; 3]));
+    // One light on: lit, and still no headlight.
+    let Loaded { scene, .. } =
+        dir.load(&format!("def DistantLight \"Sun\" {{ float inputs:intensity = 1 }}\n{}", quads("Quads", "")));
+    assert!(scene.headlight.is_none());
+    assert!(render_rgb(&scene).iter().any(|p| p[0] > 0.01));
+}
+
+/// The mesh's displayColor values per vertex, and its rendered image.
+fn display_color(primvar: &str) -> (Scene, Vec<[f32; 3]>) {
+    let dir = Dir::new("display");
+    let Loaded { scene, .. } = dir.load(&quads("Quads", primvar));
+    let image = render_rgb(&scene);
+    (scene, image)
+}
+
+#[test]
+fn display_color_with_every_interpolation_colours_meshes_without_a_material() {
+    // constant
+    let (scene, image) = display_color(r#"color3f[] primvars:displayColor = [(0.2, 0.4, 0.6)]"#);
+    assert_eq!(scene.meshes[0].inputs[0].input, Input::Diffuse);
+    assert_eq!(scene.meshes[0].points.len(), 6, "nothing to split");
+    for x in [4, 28] {
+        assert_close(pixel(&image, x, 12), Vec3::new(0.2, 0.4, 0.6), "constant");
+    }
+    // uniform, and uniform through indices
+    for primvar in [
+        r#"color3f[] primvars:displayColor = [(1, 0, 0), (0, 1, 0)] ( interpolation = "uniform" )"#,
+        r#"color3f[] primvars:displayColor = [(0, 1, 0), (1, 0, 0)] ( interpolation = "uniform" )
+           int[] primvars:displayColor:indices = [1, 0]"#,
+    ] {
+        let (scene, image) = display_color(primvar);
+        assert_eq!(scene.meshes[0].points.len(), 8, "points 1 and 4 split between the faces");
+        assert_close(pixel(&image, 8, 12), RED, "uniform, face 0");
+        assert_close(pixel(&image, 24, 12), GREEN, "uniform, face 1");
+    }
+    // faceVarying, indexed: the left face's corners red, the right face's green
+    // except its top-right corner (point 5) blue.
+    let (scene, image) = display_color(
+        r#"color3f[] primvars:displayColor = [(1, 0, 0), (0, 1, 0), (0, 0, 1)] ( interpolation = "faceVarying" )
+           int[] primvars:displayColor:indices = [0, 0, 0, 0, 1, 1, 2, 1]"#,
+    );
+    assert_eq!(scene.meshes[0].points.len(), 8);
+    assert_close(pixel(&image, 8, 12), RED, "faceVarying, face 0");
+    // Pixel (20, 20) is at (0.5625, -1.0625), in the triangle (1, 2, 5) of the fan,
+    // where point 5 weighs (y + 1.5) / 3.
+    assert_close(pixel(&image, 20, 20), GREEN.lerp(BLUE, 0.4375 / 3.0), "faceVarying, face 1");
+    assert!(pixel(&image, 30, 1).z > 0.8, "faceVarying, face 1's blue corner: {}", pixel(&image, 30, 1));
+    // vertex and varying: red on the left and middle columns, blue on the right;
+    // the right face blends linearly.
+    for interpolation in ["vertex", "varying"] {
+        let (scene, image) = display_color(&format!(
+            r#"color3f[] primvars:displayColor = [(1, 0, 0), (1, 0, 0), (0, 0, 1), (1, 0, 0), (1, 0, 0), (0, 0, 1)] ( interpolation = "{interpolation}" )"#
+        ));
+        assert_eq!(scene.meshes[0].points.len(), 6, "per-point values split nothing");
+        assert_close(pixel(&image, 8, 12), RED, interpolation);
+        // Pixel 24's centre is 0.53125 of the way across the right face.
+        assert_close(pixel(&image, 24, 12), RED.lerp(BLUE, 0.53125), interpolation);
+    }
+    // vertex through indices
+    let (_, image) = display_color(
+        r#"color3f[] primvars:displayColor = [(0, 1, 0), (1, 0, 0)] ( interpolation = "vertex" )
+           int[] primvars:displayColor:indices = [1, 1, 0, 1, 1, 0]"#,
+    );
+    assert_close(pixel(&image, 8, 12), RED, "indexed vertex");
+    assert_close(pixel(&image, 24, 12), RED.lerp(GREEN, 0.53125), "indexed vertex");
+}
+
+#[test]
+fn bad_primvars_are_errors_naming_the_attribute() {
+    let dir = Dir::new("bad");
+    let file = dir.0.join("bad.usda");
+    for (primvar, message) in [
+        (r#"color3f[] primvars:displayColor = [(1, 0, 0)] ( interpolation = "uniform" )"#, "1 values for uniform"),
+        (r#"color3f[] primvars:displayColor = [(1, 0, 0)] ( interpolation = "sideways" )"#, "interpolation sideways"),
+        (
+            r#"color3f[] primvars:displayColor = [(1, 0, 0)] ( interpolation = "constant" )
+               int[] primvars:displayColor:indices = [3]"#,
+            "index 3 out of range",
+        ),
+    ] {
+        std::fs::write(&file, format!("#usda 1.0\n{}", quads("Quads", primvar))).expect("write");
+        let e = load(&file, &LoadOptions::default()).expect_err("invalid primvar").to_string();
+        assert!(e.contains("/Quads") && e.contains("primvars:displayColor") && e.contains(message), "{e}");
+    }
+}
+
+const READERS: &str = r#"
+def Material "Mat" {
+    token outputs:surface.connect = </Mat/Surface.outputs:surface>
+    def Shader "Surface" {
+        uniform token info:id = "UsdPreviewSurface"
+        color3f inputs:diffuseColor.connect = </Mat/Tint.outputs:result>
+        float inputs:roughness.connect = </Mat/Rough.outputs:result>
+        color3f inputs:emissiveColor.connect = </Mat/Glow.outputs:result>
+        color3f inputs:specularColor.connect = </Mat/Spec.outputs:result>
+        token outputs:surface
+    }
+    def Shader "Tint" {
+        uniform token info:id = "UsdPrimvarReader_float3"
+        string inputs:varname = "tint"
+        float3 inputs:fallback = (0, 0, 1)
+        float3 outputs:result
+    }
+    def Shader "Rough" {
+        uniform token info:id = "UsdPrimvarReader_float"
+        string inputs:varname = "rough"
+        float inputs:fallback = 0.25
+        float outputs:result
+    }
+    def Shader "Glow" {
+        uniform token info:id = "UsdPrimvarReader_float4"
+        string inputs:varname = "glow"
+        float4 outputs:result
+    }
+    def Shader "Spec" {
+        uniform token info:id = "UsdPrimvarReader_float2"
+        string inputs:varname = "spec"
+        float2 inputs:fallback = (0.5, 0.5)
+        float2 outputs:result
+    }
+}
+"#;
+
+#[test]
+fn primvar_readers_feed_material_inputs_with_their_fallbacks() {
+    let dir = Dir::new("readers");
+    let bound = r#"rel material:binding = </Mat>
+    color3f[] primvars:tint = [(1, 0, 0), (0, 1, 0)] ( interpolation = "uniform" )
+    float[] primvars:rough = [0.75] ( interpolation = "constant" )
+    float4[] primvars:glow = [(0.25, 0.5, 0.75, 1)] ( interpolation = "constant" )
+    float2[] primvars:spec = [(0.1, 0.2)] ( interpolation = "constant" )
+    color3f[] primvars:displayColor = [(1, 1, 1)]"#;
+    let Loaded { scene, report } = dir.load(&format!("{READERS}{}", quads("Quads", bound)));
+    assert!(!report.warnings.iter().any(|w| w.contains("Mat/")), "{:?}", report.warnings);
+    let mesh = &scene.meshes[0];
+    let inputs: Vec<Input> = mesh.inputs.iter().map(|i| i.input).collect();
+    assert_eq!(
+        inputs,
+        [Input::Diffuse, Input::Emissive, Input::Roughness, Input::Specular],
+        "displayColor is not read"
+    );
+    let value = |input: Input| mesh.inputs.iter().find(|i| i.input == input).map(|i| i.values[0]);
+    assert_eq!(value(Input::Roughness), Some(Vec3::splat(0.75)), "float");
+    assert_eq!(value(Input::Specular), Some(Vec3::new(0.1, 0.2, 0.0)), "float2");
+    assert_eq!(value(Input::Emissive), Some(Vec3::new(0.25, 0.5, 0.75)), "float4");
+    let image = render_rgb(&scene);
+    let glow = Vec3::new(0.25, 0.5, 0.75);
+    // Away from the specular highlight's centre? The camera is orthographic and the
+    // light along the view: the Blinn-Phong lobe is at its peak everywhere, equal
+    // on both faces, so the faces differ by their diffuse colour alone.
+    let (left, right) = (pixel(&image, 8, 12), pixel(&image, 24, 12));
+    assert_close(left - right, RED - GREEN, "tint per face");
+    assert!(left.x > 1.0 + glow.x - 1e-3, "red, glowing and with specular: {left}");
+
+    // Without the primvars: the readers' fallbacks (the float4 reader's is zero).
+    let Loaded { scene, .. } = dir.load(&format!("{READERS}{}", quads("Quads", "rel material:binding = </Mat>")));
+    assert!(scene.meshes[0].inputs.is_empty());
+    let m = scene.materials[scene.meshes[0].material];
+    assert_eq!((m.diffuse, m.roughness, m.emissive, m.specular), (BLUE, 0.25, Vec3::ZERO, Vec3::new(0.5, 0.5, 0.0)));
+}
