@@ -22,8 +22,8 @@ pub fn run(args: &InfoArgs) -> Result<(), String> {
         r.start_time_code, r.end_time_code, scene.time_codes_per_second, scene.frame
     );
     println!("prims       {}", r.prims);
-    // `r.triangles` counts the ribbons too: two triangles per curve segment.
-    let ribbon_triangles = 2 * r.curve_segments;
+    // `r.triangles` counts the ribbons too.
+    let ribbon_triangles = r.ribbon_triangles;
     println!("meshes      {} ({} triangles)", r.meshes, r.triangles.saturating_sub(ribbon_triangles));
     println!("curves      {} ({} segments, {ribbon_triangles} ribbon triangles)", r.curves, r.curve_segments);
     println!("triangles   {} rendered (meshes + ribbons)", scene.triangle_count());

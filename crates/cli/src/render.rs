@@ -400,7 +400,8 @@ impl Source {
         let frame = frame.map(check_frame).transpose()?;
         match self {
             Self::Usd(stage) => {
-                let options = streak_usd::LoadOptions { frame, camera: camera.map(str::to_owned), dicing };
+                let options =
+                    streak_usd::LoadOptions { frame, camera: camera.map(str::to_owned), dicing, ..Default::default() };
                 stage.load(&options).map(|l| l.scene).map_err(|e| e.to_string())
             }
             Self::Builtin => {

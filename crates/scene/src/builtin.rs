@@ -1,6 +1,8 @@
 //! The built-in default scene: a furry ball moving and turning during the shutter.
 
-use crate::{Camera, Curves, Light, Material, Mesh, Model, Scene};
+use crate::{
+    Basis, Camera, CurvePrimvar, Curves, Interpolation, Light, Material, Mesh, Model, RibbonView, Scene, Wrap,
+};
 use glam::Vec3;
 use streak_trajectory::{AnimatedOp, AnimatedTransform, PointSamples, XformOp};
 
@@ -36,6 +38,7 @@ pub fn fur_ball() -> Scene {
         material: 0,
         blur_scale: 1.0,
         inputs: Vec::new(),
+        across: None,
     };
 
     let segments = 4;
@@ -62,7 +65,10 @@ pub fn fur_ball() -> Scene {
         path: "/FurBall/Hair".into(),
         points: PointSamples::fixed(points),
         vertex_counts: vec![segments as u32 + 1; FUR_BALL_HAIRS],
-        widths,
+        basis: Basis::Linear,
+        wrap: Wrap::Nonperiodic,
+        widths: CurvePrimvar { values: widths, interpolation: Interpolation::Vertex },
+        normals: None,
         world_from_object: motion,
         material: 1,
         blur_scale: 1.0,
@@ -75,7 +81,7 @@ pub fn fur_ball() -> Scene {
     // The ribbons face the camera as it stands at the frame.
     let eye = camera.world_from_camera.eval(frame).transform_point3(Vec3::ZERO);
     // Cannot fail: counts and widths are built consistently above.
-    let hair = hair.to_ribbons(eye, frame).ok();
+    let hair = hair.to_ribbons(&RibbonView::from_eye(eye, frame)).ok();
 
     Scene {
         source: "<built-in fur ball>".into(),

@@ -4,7 +4,7 @@
 //! Everything is plain data: triangle meshes whose vertices move along
 //! [`PointSamples`] trajectories in object space, placed by an [`AnimatedTransform`]
 //! (so rigid motion gives exact arcs), a [`Camera`] that owns the shutter, lights and
-//! materials. Curves are turned into camera-facing ribbons ([`Curves::to_ribbons`]) so
+//! materials. Curves are evaluated with their basis and turned into ribbons ([`Curves::to_ribbons`]) so
 //! that the renderer sees nothing but triangles. Times are USD time codes (`f64`)
 //! throughout; the renderer maps shutter fractions to time codes with
 //! [`Camera::shutter_time`].
@@ -19,9 +19,9 @@ pub mod builtin;
 mod curves;
 mod normals;
 
-pub use curves::Curves;
+pub use curves::{Basis, CurvePrimvar, Curves, Interpolation, RibbonView, Wrap};
 pub use normals::vertex_normals;
-pub use streak_raster::{ConformPolicy, Lens, ProjectionMode};
+pub use streak_raster::{ConformPolicy, Lens, Projection, ProjectionMode};
 pub use streak_shade::{Input, Light, Material, Model};
 pub use streak_trajectory::{AnimatedTransform, PointSamples};
 
@@ -65,6 +65,12 @@ pub struct Mesh {
     /// (primvars, interpolated by barycentrics at the shading point; they do not
     /// move). They replace the material's values of those inputs.
     pub inputs: Vec<VertexInput>,
+    /// For ribbons: each vertex's place across the ribbon, -1 on one edge and +1 on
+    /// the other (the `+1` edge lies along `tangent x normal`), for hair shaders
+    /// that model the fibre's cross-section. streak's Kajiya-Kay shader needs only
+    /// the tangent: its diffuse and specular terms already integrate over the
+    /// fibre's width.
+    pub across: Option<Vec<f32>>,
 }
 
 /// One material input given per vertex (see [`Material::varied`]).
@@ -99,6 +105,11 @@ impl Mesh {
                 }
                 check_finite(&self.path, name, a)?;
             }
+        }
+        if let Some(across) = &self.across
+            && across.len() != n
+        {
+            return Err(SceneError::invalid(&self.path, "across", format!("{} values for {n} points", across.len())));
         }
         for input in &self.inputs {
             if input.values.len() != n {

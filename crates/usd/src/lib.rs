@@ -176,8 +176,11 @@ pub struct LoadOptions {
     /// Prim path of the camera to render through; default: the RenderSettings
     /// camera, else the first camera, else none.
     pub camera: Option<String>,
-    /// How finely subdivision surfaces are refined.
+    /// How finely subdivision surfaces are refined (and for which image and
+    /// shading moment curves are tessellated).
     pub dicing: Dicing,
+    /// How long, in pixels on screen, the pieces of cubic curves are; default 1.
+    pub curve_segment_pixels: Option<f32>,
 }
 
 /// How finely subdivision surfaces are refined: until faces are about
@@ -219,8 +222,11 @@ pub struct LoadReport {
     pub curves: usize,
     /// Triangles in the scene, curve ribbons included.
     pub triangles: usize,
-    /// Linear segments of all curves (two ribbon triangles each).
+    /// Segments of all curves, as their basis and wrap count them.
     pub curve_segments: usize,
+    /// Triangles of the curves' ribbons (two per tessellated piece; cubic segments
+    /// are cut into pieces about a pixel long).
+    pub ribbon_triangles: usize,
     /// Distinct time codes of authored time samples on points and xformOps.
     pub time_samples: usize,
     /// Every Camera prim, in namespace order.

@@ -13,8 +13,8 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
 use streak_scene::{
-    Camera, ConformPolicy, Curves, Headlight, Input, Light, Mesh, PointSamples, ProjectionMode, Scene, SceneError,
-    VertexInput, vertex_normals,
+    Basis, Camera, ConformPolicy, CurvePrimvar, Curves, Headlight, Input, Interpolation, Light, Mesh, PointSamples,
+    Projection, ProjectionMode, RibbonView, Scene, SceneError, VertexInput, Wrap, vertex_normals,
 };
 use streak_surface::Scheme;
 use streak_trajectory::{AnimatedOp, AnimatedTransform, XformOp};
@@ -295,16 +295,15 @@ impl Reader<'_> {
             ));
         }
         let mesh_count = scene.meshes.len();
-        let curve_segments: usize = curves
-            .iter()
-            .map(|c: &Curves| c.vertex_counts.iter().map(|&n| n.saturating_sub(1) as usize).sum::<usize>())
-            .sum();
+        let curve_segments: usize = curves.iter().map(Curves::segment_count).sum();
 
-        // Ribbons face the eye: the camera's, else the one the renderer will frame
-        // the scene with (computed here from meshes and curve points alike).
+        // Ribbons are shaped as the camera sees them at the shading moment
+        // (`Dicing::shade_time`): the stage's camera, else the one the renderer
+        // will frame the scene with (computed here from meshes and curve points
+        // alike), through the image's projection.
         if !curves.is_empty() {
-            let eye = match &scene.camera {
-                Some(c) => c.world_from_camera.eval(self.frame).transform_point3(Vec3::ZERO),
+            let camera = match &scene.camera {
+                Some(c) => c.clone(),
                 None => {
                     for c in &curves {
                         scene.meshes.push(Mesh {
@@ -317,15 +316,26 @@ impl Reader<'_> {
                             material: 0,
                             blur_scale: c.blur_scale,
                             inputs: Vec::new(),
+                            across: None,
                         });
                     }
-                    let eye = scene.framing_camera().world_from_camera.eval(self.frame).transform_point3(Vec3::ZERO);
+                    let camera = scene.framing_camera();
                     scene.meshes.truncate(mesh_count);
-                    eye
+                    camera
                 }
             };
+            let shade_time = options.dicing.shade_time.clamp(0.0, 1.0);
+            let time = if motion_blur { camera.shutter_time(self.frame, shade_time) } else { self.frame };
+            let [width, height] =
+                options.dicing.resolution.or(scene.resolution).unwrap_or(defaults::render_settings::RESOLUTION);
+            let view = RibbonView {
+                time,
+                camera_from_world: camera.world_from_camera.eval(time).inverse(),
+                projection: Projection::from_lens(width, height, &camera.lens(), conform, pixel_aspect_ratio),
+                segment_pixels: options.curve_segment_pixels.unwrap_or(1.0),
+            };
             for c in &curves {
-                let ribbons = c.to_ribbons(eye, self.frame).map_err(|e| self.scene_error(e))?;
+                let ribbons = c.to_ribbons(&view).map_err(|e| self.scene_error(e))?;
                 scene.meshes.push(ribbons);
             }
         }
@@ -345,6 +355,7 @@ impl Reader<'_> {
             curves: curves.len(),
             triangles: scene.triangle_count(),
             curve_segments,
+            ribbon_triangles: scene.meshes[mesh_count..].iter().map(|m| m.triangles.len()).sum(),
             time_samples: self.times.len(),
             cameras: cameras.iter().map(|p| p.as_str().to_owned()).collect(),
             lights: light_paths,
@@ -639,6 +650,7 @@ impl Reader<'_> {
             material,
             blur_scale: state.blur_scale,
             inputs,
+            across: None,
         };
         Ok(Some((mesh, cage.map(|c| (c, deferred)))))
     }
@@ -708,47 +720,73 @@ impl Reader<'_> {
             return Err(counts_attr.invalid(format!("counts add up to {total}, but there are {n} points")));
         }
 
-        let token = |name: &str, default: &str| -> Result<String, UsdError> {
-            let v = Attr::new(&ctx, prim, p, name).at(self.frame)?;
-            Ok(v.as_ref().and_then(values::token).unwrap_or(default).to_owned())
+        let token = |name: &str, default: &str| -> Result<(String, Attr<'_>), UsdError> {
+            let attr = Attr::new(&ctx, prim, p, name);
+            let v = attr.at(self.frame)?;
+            Ok((v.as_ref().and_then(values::token).unwrap_or(default).to_owned(), attr))
         };
-        let kind = token("type", "cubic")?;
-        if kind != "linear" {
-            let basis = token("basis", "bezier")?;
-            self.warnings.push(format!(
-                "{p}: {kind} {basis} curves are drawn as straight segments through their control points"
-            ));
+        use defaults::curves as fallback;
+        let (kind, kind_attr) = token("type", fallback::TYPE)?;
+        let basis = match kind.as_str() {
+            "linear" => Basis::Linear,
+            "cubic" => match token("basis", fallback::BASIS)? {
+                (b, _) if b == "bezier" => Basis::Bezier,
+                (b, _) if b == "bspline" => Basis::Bspline,
+                (b, _) if b == "catmullRom" => Basis::CatmullRom,
+                (b, attr) => return Err(attr.invalid(format!("basis {b} is not one of bezier, bspline, catmullRom"))),
+            },
+            _ => return Err(kind_attr.invalid(format!("type {kind} is not linear or cubic"))),
+        };
+        let wrap = match token("wrap", fallback::WRAP)? {
+            (w, _) if w == "nonperiodic" => Wrap::Nonperiodic,
+            (w, _) if w == "periodic" => Wrap::Periodic,
+            (w, _) if w == "pinned" => Wrap::Pinned,
+            (w, attr) => return Err(attr.invalid(format!("wrap {w} is not one of nonperiodic, periodic, pinned"))),
+        };
+        let mut segments = Vec::with_capacity(vertex_counts.len());
+        for (i, &c) in vertex_counts.iter().enumerate() {
+            let s = Curves::segments(basis, wrap, c as usize).ok_or_else(|| {
+                counts_attr
+                    .invalid(format!("curve {i} has {c} points, which make no {kind} {wrap:?} curve of this basis"))
+            })?;
+            segments.push(s);
         }
-        if token("wrap", "nonperiodic")? == "periodic" {
-            self.warnings.push(format!("{p}: periodic curves are drawn open"));
-        }
+        let counts = CurveCounts {
+            curves: vertex_counts.len(),
+            points: n,
+            varying: segments.iter().map(|s| s + usize::from(wrap != Wrap::Periodic)).sum(),
+        };
 
         let widths_attr = Attr::new(&ctx, prim, p, "widths");
         let widths = match widths_attr.convert_at(self.frame, "a float array", values::float_array)? {
             None => {
-                self.warnings.push(format!("{p}: widths: not authored; using 0.01"));
-                vec![0.01]
-            }
-            Some(w) if w.len() == 1 || w.len() == n => w,
-            Some(w) if w.len() == vertex_counts.len() => {
-                // One width per curve (uniform): repeat it along the curve.
-                let mut per_point = Vec::with_capacity(n);
-                for (&c, &width) in vertex_counts.iter().zip(&w) {
-                    per_point.extend(std::iter::repeat_n(width, c as usize));
-                }
-                per_point
+                self.warnings.push(format!("{p}: widths: not authored; using {}", fallback::WIDTH));
+                CurvePrimvar { values: vec![fallback::WIDTH], interpolation: Interpolation::Constant }
             }
             Some(w) => {
-                return Err(widths_attr.invalid(format!(
-                    "{} widths for {n} points in {} curves (need 1, one per curve or one per point)",
-                    w.len(),
-                    vertex_counts.len()
-                )));
+                let interpolation = curve_interpolation(&widths_attr, w.len(), counts)?;
+                if let Some(i) = w.iter().position(|w| !(w.is_finite() && *w >= 0.0)) {
+                    return Err(widths_attr.invalid(format!("width {i} is not finite and >= 0")));
+                }
+                CurvePrimvar { values: w, interpolation }
             }
         };
-        if let Some(i) = widths.iter().position(|w| !(w.is_finite() && *w >= 0.0)) {
-            return Err(widths_attr.invalid(format!("width {i} is not finite and >= 0")));
-        }
+        let primvar_normals = Attr::new(&ctx, prim, p, "primvars:normals");
+        let normals_attr = if primvar_normals.at(self.frame)?.is_some() {
+            primvar_normals
+        } else {
+            Attr::new(&ctx, prim, p, "normals")
+        };
+        let normals = match normals_attr.convert_at(self.frame, "a 3-vector array", values::vec3_array)? {
+            None => None,
+            Some(v) => {
+                let interpolation = curve_interpolation(&normals_attr, v.len(), counts)?;
+                if let Some(i) = v.iter().position(|n| !n.is_finite()) {
+                    return Err(normals_attr.invalid(format!("normal {i} is not finite")));
+                }
+                Some(CurvePrimvar { values: v, interpolation })
+            }
+        };
 
         let points = PointSamples::new(times, positions).map_err(|e| points_attr.invalid(e.to_string()))?;
         let material = self.materials.bound(&ctx, self.stage, path, self.frame, true, &mut self.warnings)?;
@@ -757,7 +795,10 @@ impl Reader<'_> {
             path: p.to_owned(),
             points,
             vertex_counts,
+            basis,
+            wrap,
             widths,
+            normals,
             world_from_object,
             material,
             blur_scale: state.blur_scale,
@@ -1026,6 +1067,47 @@ impl Reader<'_> {
         self.warnings.extend(warnings);
         Ok(light.normalized(normalize).with_shadows(shadows))
     }
+}
+
+/// The element counts of a BasisCurves prim's interpolations.
+#[derive(Debug, Clone, Copy)]
+struct CurveCounts {
+    curves: usize,
+    points: usize,
+    /// Segment ends (varying values).
+    varying: usize,
+}
+
+/// A curve primvar's interpolation: as authored (faceVarying is varying on curves),
+/// else the one its length fits (constant, per curve, per point, per segment end,
+/// in that order).
+fn curve_interpolation(attr: &Attr<'_>, len: usize, counts: CurveCounts) -> Result<Interpolation, UsdError> {
+    let authored = attr.metadata_token("interpolation")?;
+    let interpolation = match authored.as_deref() {
+        Some("constant") => Interpolation::Constant,
+        Some("uniform") => Interpolation::Uniform,
+        Some("varying" | "faceVarying") => Interpolation::Varying,
+        Some("vertex") => Interpolation::Vertex,
+        Some(other) => return Err(attr.invalid(format!("interpolation {other} is not one a curve primvar can have"))),
+        None if len == 1 => Interpolation::Constant,
+        None if len == counts.points => Interpolation::Vertex,
+        None if len == counts.curves => Interpolation::Uniform,
+        None if len == counts.varying => Interpolation::Varying,
+        None => Interpolation::Vertex,
+    };
+    let needed = match interpolation {
+        Interpolation::Constant => 1,
+        Interpolation::Uniform => counts.curves,
+        Interpolation::Vertex => counts.points,
+        Interpolation::Varying => counts.varying,
+    };
+    if len != needed {
+        return Err(attr.invalid(format!(
+            "{len} values for {interpolation:?} interpolation of {} curves with {} points (needs {needed})",
+            counts.curves, counts.points
+        )));
+    }
+    Ok(interpolation)
 }
 
 fn check_len(attr: &Attr<'_>, found: usize, points: usize) -> Result<(), UsdError> {

@@ -79,7 +79,7 @@ def RenderSettings "Settings"
 "#
     );
     let Loaded { scene, report } = open(&dir.stage("full.usda", "", &body));
-    assert!(report.warnings.is_empty(), "{:?}", report.warnings);
+    assert!(report.warnings.iter().all(|w| w.contains("headlight")), "only the default light: {:?}", report.warnings);
     let c = camera(&scene);
     assert_eq!(c.path, "/Cam");
     assert_eq!((c.focal_length, c.horizontal_aperture, c.vertical_aperture), (40.0, 36.0, 24.0));

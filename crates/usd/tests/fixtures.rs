@@ -262,7 +262,8 @@ fn features_lights_and_materials() {
 #[test]
 fn features_curves_become_hair_ribbons() {
     let Loaded { scene, report } = open("features.usda");
-    assert_eq!((report.curves, report.curve_segments), (3, 8));
+    // 2 + 1 linear segments, 1 + 1 more, one bspline segment of 4 points.
+    assert_eq!((report.curves, report.curve_segments), (3, 6));
     let plain = mesh(&scene, "/World/PlainCurves");
     assert_eq!(plain.triangles.len(), 6);
     assert!(plain.tangents.is_some());
@@ -274,7 +275,14 @@ fn features_curves_become_hair_ribbons() {
     let uniform = mesh(&scene, "/World/UniformWidths");
     let u = uniform.points.sample(0);
     assert!(((u[1] - u[0]).length() - 0.1).abs() < 1e-6 && ((u[5] - u[4]).length() - 0.2).abs() < 1e-6);
-    assert!(report.warnings.iter().any(|w| w.contains("/World/CubicCurves: cubic bspline curves")));
+    // The cubic curve is evaluated with its basis, in pieces: it starts at
+    // (P0 + 4 P1 + P2) / 6 = (1/6, 5/6, 2).
+    let cubic = mesh(&scene, "/World/CubicCurves");
+    assert!(cubic.triangles.len() > 2, "{}", cubic.triangles.len());
+    let c = cubic.points.sample(0);
+    assert!(((c[0] + c[1]) * 0.5 - glam::Vec3::new(1.0 / 6.0, 5.0 / 6.0, 2.0)).length() < 1e-5, "{}", c[0]);
+    assert_eq!(report.ribbon_triangles, 6 + 4 + cubic.triangles.len());
+    assert!(!report.warnings.iter().any(|w| w.contains("CubicCurves")), "{:?}", report.warnings);
     // Ribbons face the default camera (/World/CamA on +Z): their normals point at it.
     let n = plain.normals.as_ref().expect("ribbon normals").sample(0)[0];
     assert!(n.z.abs() > 0.99, "{n}");

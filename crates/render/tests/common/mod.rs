@@ -25,6 +25,7 @@ pub fn mesh(points: PointSamples, triangles: Vec<[u32; 3]>, material: usize) -> 
         material,
         blur_scale: 1.0,
         inputs: Vec::new(),
+        across: None,
     }
 }
 
