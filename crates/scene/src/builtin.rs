@@ -30,14 +30,14 @@ pub fn fur_ball() -> Scene {
     let (sphere_points, sphere_triangles) = uv_sphere(1.0, 48, 24);
     let body = Mesh {
         path: "/FurBall/Body".into(),
-        normals: Some(PointSamples::fixed(sphere_points.iter().map(|p| p.normalize()).collect())),
-        points: PointSamples::fixed(sphere_points),
+        normals: Some(PointSamples::fixed(sphere_points.iter().map(|p| p.normalize()).collect()).into()),
+        points: PointSamples::fixed(sphere_points).into(),
         tangents: None,
         world_from_object: motion.clone(),
-        triangles: sphere_triangles,
+        triangles: sphere_triangles.into(),
         material: 0,
         blur_scale: 1.0,
-        inputs: Vec::new(),
+        inputs: Default::default(),
         across: None,
     };
 

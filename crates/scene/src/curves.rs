@@ -440,14 +440,14 @@ impl Curves {
         let across = (0..params.len()).flat_map(|_| [-1.0, 1.0]).collect();
         Ok(Mesh {
             path: self.path.clone(),
-            points,
-            normals: Some(PointSamples::new(times.clone(), normals).map_err(err)?),
+            points: points.into(),
+            normals: Some(PointSamples::new(times.clone(), normals).map_err(err)?.into()),
             tangents: Some(PointSamples::new(times, tangents).map_err(err)?),
             world_from_object: self.world_from_object.clone(),
-            triangles,
+            triangles: triangles.into(),
             material: self.material,
             blur_scale: self.blur_scale,
-            inputs: Vec::new(),
+            inputs: Default::default(),
             across: Some(across),
         })
     }

@@ -26,6 +26,7 @@ pub use streak_shade::{Input, Light, Material, Model};
 pub use streak_trajectory::{AnimatedTransform, PointSamples};
 
 use glam::{Mat3, Mat4, Vec3};
+use std::sync::Arc;
 
 /// A problem with scene data, naming the prim and attribute it comes from.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -47,16 +48,17 @@ impl SceneError {
 pub struct Mesh {
     /// Prim path (or a descriptive name), for errors and stats.
     pub path: String,
-    /// Vertex positions in object space over time.
-    pub points: PointSamples,
+    /// Vertex positions in object space over time. Geometry is shared (`Arc`):
+    /// the instances of one prototype hold one copy of it.
+    pub points: Arc<PointSamples>,
     /// Per-vertex normals in object space, sampled like `points` (interpolated and
     /// renormalized). `None`: the renderer uses the triangle's geometric normal.
-    pub normals: Option<PointSamples>,
+    pub normals: Option<Arc<PointSamples>>,
     /// Per-vertex fibre tangents for hair ribbons, in object space.
     pub tangents: Option<PointSamples>,
     /// World from object, over time.
     pub world_from_object: AnimatedTransform,
-    pub triangles: Vec<[u32; 3]>,
+    pub triangles: Arc<Vec<[u32; 3]>>,
     /// Index into [`Scene::materials`].
     pub material: usize,
     /// USD `motion:blurScale`: scales this prim's motion about the frame time.
@@ -64,7 +66,7 @@ pub struct Mesh {
     /// Material inputs that vary over the surface, one value per vertex each
     /// (primvars, interpolated by barycentrics at the shading point; they do not
     /// move). They replace the material's values of those inputs.
-    pub inputs: Vec<VertexInput>,
+    pub inputs: Arc<Vec<VertexInput>>,
     /// For ribbons: each vertex's place across the ribbon, -1 on one edge and +1 on
     /// the other (the `+1` edge lies along `tangent x normal`), for hair shaders
     /// that model the fibre's cross-section. streak's Kajiya-Kay shader needs only
@@ -98,7 +100,7 @@ impl Mesh {
             ));
         }
         check_finite(&self.path, "points", &self.points)?;
-        for (name, attr) in [("normals", &self.normals), ("tangents", &self.tangents)] {
+        for (name, attr) in [("normals", self.normals.as_deref()), ("tangents", self.tangents.as_ref())] {
             if let Some(a) = attr {
                 if a.len() != n {
                     return Err(SceneError::invalid(&self.path, name, format!("{} values for {n} points", a.len())));
@@ -111,7 +113,7 @@ impl Mesh {
         {
             return Err(SceneError::invalid(&self.path, "across", format!("{} values for {n} points", across.len())));
         }
-        for input in &self.inputs {
+        for input in self.inputs.iter() {
             if input.values.len() != n {
                 let message = format!("{} values for {n} points", input.values.len());
                 return Err(SceneError::invalid(&self.path, &input.primvar, message));
@@ -424,6 +426,34 @@ impl Scene {
         let mut lights = self.lights.clone();
         lights.extend(self.headlight.map(|h| h.light(camera, time)));
         lights
+    }
+
+    /// Bytes of the meshes' geometry (points, normals, tangents, triangles,
+    /// per-vertex inputs), counting what several meshes share (the instances of a
+    /// prototype) once.
+    #[must_use]
+    pub fn geometry_bytes(&self) -> usize {
+        use std::collections::HashSet;
+        let mut seen: HashSet<usize> = HashSet::new();
+        let mut once = |ptr: usize, bytes: usize| if seen.insert(ptr) { bytes } else { 0 };
+        let samples = |s: &PointSamples| {
+            let per_time = s.len() * std::mem::size_of::<Vec3>();
+            let moving = usize::from(s.velocities().is_some()) + usize::from(s.accelerations().is_some());
+            per_time * (s.times().len() + moving)
+        };
+        let mut total = 0;
+        for m in &self.meshes {
+            total += once(Arc::as_ptr(&m.points) as usize, samples(&m.points));
+            if let Some(n) = &m.normals {
+                total += once(Arc::as_ptr(n) as usize, samples(n));
+            }
+            total += m.tangents.as_ref().map_or(0, samples);
+            total += once(Arc::as_ptr(&m.triangles) as usize, m.triangles.len() * 12);
+            let inputs: usize = m.inputs.iter().map(|i| i.values.len() * std::mem::size_of::<Vec3>()).sum();
+            total += once(Arc::as_ptr(&m.inputs) as usize, inputs);
+            total += m.across.as_ref().map_or(0, |a| a.len() * 4);
+        }
+        total
     }
 
     /// Checks every mesh, the camera (lens, shutter, and a usable transform at every

@@ -63,6 +63,10 @@ const NOT_XFORMABLE: &[&str] = &[
     "CollectionAPI",
 ];
 
+/// A mesh as read: the mesh, and for a subdivision surface its cage and the
+/// primvars its refinement carries.
+type MeshRead = (Mesh, Option<(subdivision::Tagged, subdivision::Primvars)>);
+
 /// Sample times and one point array per time.
 type Sampled = (Vec<f64>, Vec<Vec<Vec3>>);
 
@@ -98,6 +102,8 @@ struct Reader<'a> {
     types: HashMap<sdf::Path, String>,
     world: HashMap<sdf::Path, AnimatedTransform>,
     materials: Materials,
+    /// Meshes read for a prototype prim and material, shared by its instances.
+    instanced: HashMap<(sdf::Path, usize), MeshRead>,
     warnings: Vec<String>,
     times: Vec<f64>,
 }
@@ -136,6 +142,7 @@ pub(crate) fn read(stage: &Stage, file: &str, options: &LoadOptions) -> Result<L
         types: HashMap::new(),
         world: HashMap::new(),
         materials: Materials::new(),
+        instanced: HashMap::new(),
         warnings: Vec::new(),
         times: Vec::new(),
     };
@@ -308,14 +315,14 @@ impl Reader<'_> {
                     for c in &curves {
                         scene.meshes.push(Mesh {
                             path: c.path.clone(),
-                            points: c.points.clone(),
+                            points: c.points.clone().into(),
                             normals: None,
                             tangents: None,
                             world_from_object: c.world_from_object.clone(),
-                            triangles: Vec::new(),
+                            triangles: Default::default(),
                             material: 0,
                             blur_scale: c.blur_scale,
-                            inputs: Vec::new(),
+                            inputs: Default::default(),
                             across: None,
                         });
                     }
@@ -496,14 +503,32 @@ impl Reader<'_> {
         attr.convert_at(self.frame, "an int array", values::int_array)
     }
 
-    /// The mesh (its control mesh when it is a subdivision surface, with the cage to
-    /// refine once the camera is known).
-    fn mesh(
-        &mut self,
-        prim: &Prim,
-        path: &sdf::Path,
-        state: Inherited,
-    ) -> Result<Option<(Mesh, Option<(subdivision::Tagged, subdivision::Primvars)>)>, UsdError> {
+    /// A mesh (its control mesh when it is a subdivision surface, with the cage to
+    /// refine once the camera is known); the instance proxies of one prototype mesh
+    /// (bound to one material) share its geometry (`Arc`s), read once.
+    fn mesh(&mut self, prim: &Prim, path: &sdf::Path, state: Inherited) -> Result<Option<MeshRead>, UsdError> {
+        let prototype = match prim.is_instance_proxy() {
+            Ok(true) => prim.prim_in_prototype().ok().flatten().map(|p| p.path().clone()),
+            _ => None,
+        };
+        if let Some(prototype) = &prototype {
+            let material = self.materials.bound(&self.ctx, self.stage, path, self.frame, false, &mut self.warnings)?;
+            if let Some((shared, cage)) = self.instanced.get(&(prototype.clone(), material)) {
+                let (mut mesh, cage) = (shared.clone(), cage.clone());
+                mesh.path = path.as_str().to_owned();
+                mesh.blur_scale = state.blur_scale;
+                mesh.world_from_object = self.world_of(path)?;
+                return Ok(Some((mesh, cage)));
+            }
+        }
+        let read = self.read_mesh(prim, path, state)?;
+        if let (Some(prototype), Some(m)) = (prototype, &read) {
+            self.instanced.insert((prototype, m.0.material), m.clone());
+        }
+        Ok(read)
+    }
+
+    fn read_mesh(&mut self, prim: &Prim, path: &sdf::Path, state: Inherited) -> Result<Option<MeshRead>, UsdError> {
         let p = path.as_str();
         let ctx = self.ctx.clone();
         let points_attr = Attr::new(&ctx, prim, p, "points");
@@ -642,14 +667,14 @@ impl Reader<'_> {
             .collect();
         let mesh = Mesh {
             path: p.to_owned(),
-            points,
-            normals: Some(normals),
+            points: points.into(),
+            normals: Some(normals.into()),
             tangents: None,
             world_from_object,
-            triangles: split.triangles,
+            triangles: split.triangles.into(),
             material,
             blur_scale: state.blur_scale,
-            inputs,
+            inputs: std::sync::Arc::new(inputs),
             across: None,
         };
         Ok(Some((mesh, cage.map(|c| (c, deferred)))))

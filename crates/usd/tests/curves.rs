@@ -2,7 +2,7 @@
 //! centreline of a hair is within a quarter of a pixel of the analytic curve.
 
 use streak_render::{RenderOptions, render};
-use streak_usd::{LoadOptions, load};
+use streak_usd::{Dicing, LoadOptions, load};
 
 const W: u32 = 64;
 const H: u32 = 48;
@@ -40,7 +40,8 @@ fn centreline(usda: &str, name: &str) -> (Vec<Option<f32>>, usize) {
     std::fs::create_dir_all(&dir).expect("temp dir");
     let file = dir.join("hair.usda");
     std::fs::write(&file, usda).expect("write");
-    let options = LoadOptions { resolution: Some([W, H]), ..LoadOptions::default() };
+    let options =
+        LoadOptions { dicing: Dicing { resolution: Some([W, H]), ..Dicing::default() }, ..LoadOptions::default() };
     let loaded = load(&file, &options).unwrap_or_else(|e| panic!("loads: {e}"));
     std::fs::remove_dir_all(&dir).ok();
     let options =
@@ -102,9 +103,10 @@ fn hair_from_cubic_curves_follows_the_curve_within_a_quarter_pixel() {
     // tell.
     let linear = bezier.replace(r#""cubic""#, r#""linear""#);
     let (columns, _) = centreline(&stage(&linear), "linear");
-    let worst_linear = (9..W - 9)
-        .filter_map(|x| columns[x as usize].map(|y| (y - column_mean(x)).abs() * PX))
-        .fold(0.0f32, f32::max);
+    let worst_linear =
+        (9..W - 9).filter_map(|x| columns[x as usize].map(|y| (y - column_mean(x)).abs() * PX)).fold(0.0f32, f32::max);
     assert!(worst_linear > 2.0, "{worst_linear}");
-    eprintln!("centreline: {worst:.3} px from the curve ({pieces} pieces for {length_px:.1} px), linear {worst_linear:.2} px");
+    eprintln!(
+        "centreline: {worst:.3} px from the curve ({pieces} pieces for {length_px:.1} px), linear {worst_linear:.2} px"
+    );
 }

@@ -188,7 +188,7 @@ fn features_topology_normals_and_transforms() {
     // A quad (2) and a pentagon (3); the hole and the 2-vertex face are skipped; the
     // left-handed winding is flipped.
     let topo = mesh(&scene, "/World/Topology");
-    assert_eq!(topo.triangles, [[0, 2, 1], [0, 3, 2], [4, 6, 5], [4, 7, 6], [4, 8, 7]]);
+    assert_eq!(*topo.triangles, [[0, 2, 1], [0, 3, 2], [4, 6, 5], [4, 7, 6], [4, 8, 7]]);
 
     let vn = mesh(&scene, "/World/VertexNormals");
     let normals = vn.normals.as_ref().expect("authored normals");

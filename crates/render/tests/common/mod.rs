@@ -17,14 +17,14 @@ pub fn camera() -> Camera {
 pub fn mesh(points: PointSamples, triangles: Vec<[u32; 3]>, material: usize) -> Mesh {
     Mesh {
         path: "/test".into(),
-        points,
+        points: points.into(),
         normals: None,
         tangents: None,
         world_from_object: AnimatedTransform::identity(),
-        triangles,
+        triangles: triangles.into(),
         material,
         blur_scale: 1.0,
-        inputs: Vec::new(),
+        inputs: Default::default(),
         across: None,
     }
 }
@@ -103,6 +103,6 @@ pub fn sphere(centre: Vec3, radius: f32, material: usize) -> Mesh {
         }
     }
     let mut m = mesh(PointSamples::fixed(points), triangles, material);
-    m.normals = Some(PointSamples::fixed(normals));
+    m.normals = Some(PointSamples::fixed(normals).into());
     m
 }
