@@ -84,3 +84,169 @@ fn animated_cube_translates_over_a_hundred_frames() {
     assert_eq!(camera.clipping_range, [1.0, 2_000_000.0]);
     assert_eq!((camera.shutter_open, camera.shutter_close), (0.0, 0.0), "USD's default shutter");
 }
+
+/// Files whose renders must show at least this many chromaticities that are not
+/// grey.
+const COLOURFUL: &[(&str, usize)] = &[
+    ("Creases_SpinningPyramids.usda", 8),
+    ("Pyramid/Pyramid.usd", 5),
+    ("Teapot/DrawModes.usd", 4),
+    ("Teapot/Teapot.usd", 1),
+    ("BoxAnimated/BoxAnimated.usdz", 1),
+];
+
+/// Every USD file under the usd-wg folder, sorted.
+fn every_asset() -> Option<Vec<PathBuf>> {
+    let root = asset("")?;
+    let mut files = Vec::new();
+    let mut stack = vec![root];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) {
+            let path = entry.expect("a directory entry").path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if matches!(path.extension().and_then(|e| e.to_str()), Some("usd" | "usda" | "usdc" | "usdz")) {
+                files.push(path);
+            }
+        }
+    }
+    files.sort();
+    Some(files)
+}
+
+fn render_film(scene: &streak_scene::Scene, width: u32, height: u32) -> streak_render::Film {
+    let options = streak_render::RenderOptions {
+        width,
+        height,
+        spp: 4,
+        time_slices: 1,
+        threads: Some(2),
+        ..streak_render::RenderOptions::default()
+    };
+    streak_render::render(scene, &options, &|_, _| {}).expect("renders").film
+}
+
+/// A colour's chromaticity (r, g, b over their sum); `None` for (near) black.
+fn chroma(c: Vec3) -> Option<Vec3> {
+    let sum = c.x + c.y + c.z;
+    (sum > 0.01).then(|| c / sum)
+}
+
+/// The diffuse colours the scene's meshes are drawn with (their materials', or
+/// their per-vertex ones), one per chromaticity.
+fn palette(scene: &streak_scene::Scene) -> Vec<Vec3> {
+    let mut colours = Vec::new();
+    for m in &scene.meshes {
+        match m.inputs.iter().find(|i| i.input == streak_scene::Input::Diffuse) {
+            Some(i) => colours.extend(i.values.iter().copied()),
+            None => colours.push(scene.materials[m.material].diffuse),
+        }
+    }
+    // One entry per chromaticity (greys of any lightness are one colour here).
+    let key = |c: &Vec3| chroma(*c).map(|k| (k * 100.0).round().to_array().map(|x| x as i32));
+    let mut distinct: Vec<Vec3> = Vec::new();
+    for c in colours {
+        if !distinct.iter().any(|d| key(d) == key(&c)) {
+            distinct.push(c);
+        }
+    }
+    distinct
+}
+
+/// Every file renders a lit image in its own colours: the fully covered pixels are
+/// lit (the stages have no lights: the headlight lights them), and nearly all of
+/// them have the chromaticity of one of the scene's diffuse colours (Lambertian
+/// shading scales a colour, it does not change its hue), with at least three of
+/// them seen where the scene has three or more. A layer with nothing to draw (a
+/// library of materials) must say so by having no gprims. The colourful files must
+/// show as many colours that are not grey as [`COLOURFUL`] says (the pyramids'
+/// displayColor, read through a UsdPrimvarReader_float3, was once grey 0.18).
+#[test]
+fn every_usd_wg_file_renders_lit_in_its_colours() {
+    let Some(files) = every_asset() else { return };
+    assert!(files.len() >= 14, "{files:?}");
+    for file in &files {
+        let name = file.display().to_string();
+        let Loaded { scene, report } = open(file, &LoadOptions::default());
+        if report.meshes == 0 && report.curves == 0 {
+            eprintln!("notice: {name} has no gprims to draw (a layer of {} materials)", report.materials.len());
+            assert!(scene.meshes.is_empty());
+            continue;
+        }
+        assert!(scene.headlight.is_some(), "{name}: no lights, so a headlight");
+        let (mut w, mut h) = (160, 120);
+        let mut film = render_film(&scene, w, h);
+        let covered = |film: &streak_render::Film| film.rgba.iter().filter(|p| p[3] > 0.999).count();
+        if covered(&film) < 16 {
+            // A small object far away (the animated cube at its own camera): closer up.
+            (w, h) = (640, 480);
+            film = render_film(&scene, w, h);
+        }
+        let pixels: Vec<Vec3> =
+            film.rgba.iter().filter(|p| p[3] > 0.999).map(|p| Vec3::new(p[0], p[1], p[2])).collect();
+        assert!(pixels.len() >= 16, "{name}: {} covered pixels at {w}x{h}", pixels.len());
+        let colours = palette(&scene);
+        let dark_allowed = colours.iter().any(|c| chroma(*c).is_none());
+        let lit = pixels.iter().filter(|p| p.max_element() > 0.005).count();
+        if !dark_allowed {
+            assert!(lit * 10 >= pixels.len() * 9, "{name}: {lit} of {} covered pixels lit", pixels.len());
+        }
+        let mut seen = vec![false; colours.len()];
+        let mut matching = 0;
+        for p in &pixels {
+            let nearest = match chroma(*p) {
+                None => colours.iter().position(|c| chroma(*c).is_none()),
+                Some(q) => colours
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, c)| chroma(*c).map(|k| (i, (k - q).length())))
+                    .filter(|&(_, d)| d < 0.03)
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .map(|(i, _)| i),
+            };
+            if let Some(i) = nearest {
+                seen[i] = true;
+                matching += 1;
+            }
+        }
+        let distinct = seen.iter().filter(|&&s| s).count();
+        let grey = |c: &Vec3| chroma(*c).is_none_or(|k| (k - Vec3::splat(1.0 / 3.0)).length() < 0.02);
+        let colourful = seen.iter().zip(&colours).filter(|(s, c)| **s && !grey(c)).count();
+        if let Some((_, n)) = COLOURFUL.iter().find(|(f, _)| name.ends_with(f)) {
+            assert!(colourful >= *n, "{name}: {colourful} colours that are not grey seen, expected {n}");
+        }
+        eprintln!(
+            "{name}: {} covered pixels at {w}x{h}, {lit} lit, {matching} in the scene's colours, {distinct} of its {} chromaticities seen",
+            pixels.len(),
+            colours.len()
+        );
+        assert!(
+            matching * 10 >= pixels.len() * 8,
+            "{name}: only {matching} of {} pixels in the scene's colours",
+            pixels.len()
+        );
+        // One colour at least; three of a scene of many (one object may hide another).
+        let needed = if colours.len() >= 3 { 3 } else { 1 };
+        assert!(distinct >= needed, "{name}: {distinct} of {} colours seen", colours.len());
+    }
+}
+
+/// The same scene as text and as a crate file renders identically, bit for bit.
+#[test]
+fn usda_and_usdc_of_one_scene_render_identically() {
+    let Some(file) = asset("full_assets/Teapot/geo/UtahTeapot.usd") else { return };
+    let dir = std::env::temp_dir().join(format!("streak-usd-encodings-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let stage = openusd::usd::Stage::open(file.to_str().expect("UTF-8 path")).expect("opens");
+    let crate_file = dir.join("teapot.usdc");
+    stage.root_layer().export(crate_file.to_str().expect("UTF-8 path")).expect("openusd writes usdc");
+    assert_eq!(&std::fs::read(&crate_file).expect("written")[..8], b"PXR-USDC");
+    let text = open(&file, &LoadOptions::default());
+    let binary = open(&crate_file, &LoadOptions::default());
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(text.report.triangles, binary.report.triangles);
+    let (a, b) = (render_film(&text.scene, 96, 72), render_film(&binary.scene, 96, 72));
+    let bits = |f: &streak_render::Film| f.rgba.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+    assert!(a.rgba.iter().filter(|p| p[3] > 0.5).count() > 500, "the teapot is in view");
+    assert!(bits(&a) == bits(&b), "the two encodings render differently");
+}
