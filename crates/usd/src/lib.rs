@@ -29,16 +29,34 @@
 //!   warning). The refinement is a fixed linear map of the control points, applied
 //!   to every time sample (and to velocities and accelerations). `bilinear` meshes
 //!   are drawn as their control mesh (a warning); `faceVaryingLinearInterpolation`
-//!   is checked but has no effect, as no face-varying primvar is carried through
-//!   refinement. A mesh the rules do not define (Loop on faces that are not
+//!   is checked but has no effect: primvars are carried through refinement per
+//!   point (refined as the points are) or per face (face-varying ones averaged per
+//!   face). A mesh the rules do not define (Loop on faces that are not
 //!   triangles, a face using a vertex twice) is drawn as its control mesh with a
 //!   warning.
-//! - **BasisCurves**: `points` (time samples), `curveVertexCounts`, `widths`
-//!   (constant, per curve or per point; 0.01 with a warning when missing), turned into
-//!   camera-facing ribbons ([`streak_scene::Curves::to_ribbons`]) facing the chosen
-//!   camera's eye at the frame, or the eye of the camera the renderer will frame the
-//!   scene with when the stage has none. Cubic curves are drawn through their
-//!   control points (a warning). Curves shade as hair (Kajiya-Kay).
+//!   The instance proxies of one prototype mesh share its control geometry in
+//!   memory (`Arc`s, read once per prototype and material; subdivision surfaces
+//!   are refined per instance).
+//! - **Primvars** (`primvars.rs`): `displayColor` is the diffuse colour of meshes
+//!   without a usable material; a material whose UsdPreviewSurface inputs
+//!   (`diffuseColor`, `emissiveColor`, `specularColor`, `roughness`, `metallic`) are
+//!   connected to `UsdPrimvarReader_float`, `_float2`, `_float3` or `_float4` reads the
+//!   gprim's primvar `varname` there, and the reader's `inputs:fallback` (else 0)
+//!   where the gprim has none. Every interpolation (constant, uniform, vertex,
+//!   varying, faceVarying) and `:indices` is read; per-face and per-face-vertex values
+//!   split the points they differ on, so seams appear exactly where values differ.
+//!   The values become [`streak_scene::VertexInput`]s. `displayOpacity` is not read
+//!   (the renderer has no transparency).
+//! - **BasisCurves**: `points` (time samples, or one sample with `velocities`),
+//!   `curveVertexCounts`, `type` (linear, cubic), `basis` (bezier, bspline,
+//!   catmullRom), `wrap` (nonperiodic, periodic, pinned), `widths` (constant, uniform,
+//!   varying or vertex; 0.01 with a warning when missing) and `normals` (authored:
+//!   ribbons oriented by them; else facing the camera), evaluated with their basis
+//!   ([`streak_scene::Curves::to_ribbons`]) and tessellated so that cubic pieces are
+//!   [`LoadOptions::curve_segment_pixels`] (1) long on screen, as the camera sees
+//!   them at the shading moment (the chosen camera, or the one the renderer will
+//!   frame the scene with) in the image of [`Dicing::resolution`]. Curves
+//!   shade as hair (Kajiya-Kay, from the ribbon vertices' curve tangents).
 //! - **Transforms**: every `xformOpOrder` op of the prim and its ancestors
 //!   (translate, scale, their X/Y/Z forms, rotateX/Y/Z, the six rotateXYZ orders,
 //!   orient, transform; `!invert!`; `!resetXformStack!`), each with its own time
@@ -80,7 +98,13 @@
 //!   `pixelAspectRatio` (1 by default); RenderProduct overrides of these are not
 //!   read. `visibility = "invisible"` and
 //!   guide / proxy `purpose` prims are not rendered.
-//! - Other gprim and light types (Sphere, Cube, PointInstancer, RectLight, ...) are
+//! - **Default light**: a stage without a light of a type streak renders gets
+//!   [`streak_scene::Scene::headlight`] (usdview's convention: a distant light along
+//!   the camera's view, moving with it) and one warning; a stage whose lights are all
+//!   off (invisible, zero intensity) stays dark.
+//! - **Schema fallbacks**: every unauthored attribute takes its value from one table,
+//!   [`defaults`].
+//! - Other gprim and light types (Sphere, Cube, PointInstancer, GeometryLight, ...) are
 //!   skipped with a warning in [`LoadReport::warnings`], as are openusd's recoverable
 //!   composition errors (an unresolved reference, say).
 //!
