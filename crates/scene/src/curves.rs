@@ -178,8 +178,8 @@ impl Curves {
         match (basis, wrap) {
             (Basis::Linear, Wrap::Periodic) => (n >= 3).then_some(n),
             (Basis::Linear, _) => (n >= 2).then(|| n - 1),
-            (Basis::Bezier, Wrap::Periodic) => (n >= 3 && n % 3 == 0).then_some(n / 3),
-            (Basis::Bezier, _) => (n >= 4 && (n - 4) % 3 == 0).then(|| (n - 4) / 3 + 1),
+            (Basis::Bezier, Wrap::Periodic) => (n >= 3 && n.is_multiple_of(3)).then_some(n / 3),
+            (Basis::Bezier, _) => (n >= 4 && (n - 4).is_multiple_of(3)).then(|| (n - 4) / 3 + 1),
             (_, Wrap::Nonperiodic) => (n >= 4).then(|| n - 3),
             (_, Wrap::Periodic) => (n >= 3).then_some(n),
             (_, Wrap::Pinned) => (n >= 2).then(|| n - 1),

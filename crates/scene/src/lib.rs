@@ -19,7 +19,7 @@ pub mod builtin;
 mod curves;
 mod normals;
 
-pub use curves::{Basis, CurvePrimvar, Curves, Interpolation, RibbonView, Wrap};
+pub use curves::{Basis, CurvePrimvar, Curves, Interpolation, MAX_STEPS, RibbonView, UNMEASURED_STEPS, Wrap};
 pub use normals::vertex_normals;
 pub use streak_raster::{ConformPolicy, Lens, Projection, ProjectionMode};
 pub use streak_shade::{Input, Light, Material, Model};

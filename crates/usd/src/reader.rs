@@ -553,8 +553,9 @@ impl Reader<'_> {
                 _ => return Err(orientation.invalid("expected rightHanded or leftHanded")),
             },
         };
-        let (triangles, corners, degenerate) =
+        let (corners, degenerate) =
             triangulate(&counts_attr, &indices_attr, &counts, &indices, &holes, n, left_handed)?;
+        let triangles: Vec<[u32; 3]> = corners.iter().map(|c| c.map(|k| k.point)).collect();
         if degenerate > 0 {
             self.warnings
                 .push(format!("{p}: faceVertexCounts: {degenerate} face(s) with fewer than 3 vertices skipped"));
@@ -1142,7 +1143,7 @@ fn check_len(attr: &Attr<'_>, found: usize, points: usize) -> Result<(), UsdErro
 /// Fan-triangulates polygons (`(v0, vi, vi+1)`), skipping holes and faces with fewer
 /// than three vertices (returned as a count). Left-handed meshes get their winding
 /// flipped so that every triangle is counter-clockwise seen from its front. Each
-/// triangle's corners say which face and face-vertex they come from (for primvars).
+/// triangle is its three corners: point, face and face-vertex (for primvars).
 fn triangulate(
     counts_attr: &Attr<'_>,
     indices_attr: &Attr<'_>,
@@ -1151,7 +1152,7 @@ fn triangulate(
     holes: &[i64],
     points: usize,
     left_handed: bool,
-) -> Result<(Vec<[u32; 3]>, Vec<[Corner; 3]>, usize), UsdError> {
+) -> Result<(Vec<[Corner; 3]>, usize), UsdError> {
     let mut total: u64 = 0;
     for &c in counts {
         if c < 0 {
@@ -1176,8 +1177,7 @@ fn triangulate(
             *flag = true;
         }
     }
-    let mut triangles = Vec::with_capacity(verts.len().saturating_sub(2 * counts.len()));
-    let mut corners = Vec::with_capacity(triangles.capacity());
+    let mut corners = Vec::with_capacity(verts.len().saturating_sub(2 * counts.len()));
     let mut degenerate = 0;
     let mut start = 0usize;
     for (face, &c) in counts.iter().enumerate() {
@@ -1193,11 +1193,9 @@ fn triangulate(
         }
         let corner = |k: usize| Corner { face: face as u32, face_vertex: (start - c + k) as u32, point: face_verts[k] };
         for k in 1..c - 1 {
-            let (a, b, d) = (face_verts[0], face_verts[k], face_verts[k + 1]);
-            triangles.push(if left_handed { [a, d, b] } else { [a, b, d] });
             let (a, b, d) = (corner(0), corner(k), corner(k + 1));
             corners.push(if left_handed { [a, d, b] } else { [a, b, d] });
         }
     }
-    Ok((triangles, corners, degenerate))
+    Ok((corners, degenerate))
 }
