@@ -69,6 +69,7 @@ pub fn fur_ball() -> Scene {
         wrap: Wrap::Nonperiodic,
         widths: CurvePrimvar { values: widths, interpolation: Interpolation::Vertex },
         normals: None,
+        colors: None,
         world_from_object: motion,
         material: 1,
         blur_scale: 1.0,

@@ -17,7 +17,7 @@
 //! `varying` ones linearly per segment (one value per segment end), `uniform` ones
 //! per curve, `constant` ones once.
 
-use crate::{Mesh, SceneError};
+use crate::{Input, Mesh, SceneError, VertexInput};
 use glam::{Mat4, Vec3};
 use streak_raster::Projection;
 use streak_trajectory::{AnimatedTransform, PointSamples};
@@ -119,6 +119,9 @@ pub struct Curves {
     /// Authored normals (object space): the ribbons' facing normals. `None`: the
     /// ribbons face the camera.
     pub normals: Option<CurvePrimvar<Vec3>>,
+    /// `displayColor`, for curves without a material of their own: the ribbons'
+    /// per-vertex diffuse colour.
+    pub colors: Option<CurvePrimvar<Vec3>>,
     pub world_from_object: AnimatedTransform,
     pub material: usize,
     pub blur_scale: f32,
@@ -359,6 +362,12 @@ impl Curves {
                 return Err(SceneError::invalid(&self.path, "normals", "normals must be finite"));
             }
         }
+        if let Some(colors) = &self.colors {
+            self.check_primvar(colors, &curves, "primvars:displayColor")?;
+            if colors.values.iter().any(|c| !c.is_finite()) {
+                return Err(SceneError::invalid(&self.path, "primvars:displayColor", "colours must be finite"));
+            }
+        }
         let steps = self.steps(&curves, view);
         let object_from_world = self.world_from_object.eval(view.time).inverse();
         let eye_object = object_from_world.transform_point3(view.eye());
@@ -438,6 +447,19 @@ impl Curves {
             PointSamples::new(times.clone(), positions).map_err(err)?
         };
         let across = (0..params.len()).flat_map(|_| [-1.0, 1.0]).collect();
+        let inputs = match &self.colors {
+            None => Vec::new(),
+            Some(colors) => {
+                let values = params
+                    .iter()
+                    .flat_map(|&(ci, s, u)| {
+                        let c = self.primvar(colors, &curves[ci], s, u);
+                        [c, c]
+                    })
+                    .collect();
+                vec![VertexInput { input: Input::Diffuse, values, primvar: "primvars:displayColor".into() }]
+            }
+        };
         Ok(Mesh {
             path: self.path.clone(),
             points: points.into(),
@@ -447,7 +469,7 @@ impl Curves {
             triangles: triangles.into(),
             material: self.material,
             blur_scale: self.blur_scale,
-            inputs: Default::default(),
+            inputs: inputs.into(),
             across: Some(across),
         })
     }
@@ -479,6 +501,7 @@ mod tests {
             wrap,
             widths: CurvePrimvar { values: vec![0.2], interpolation: Interpolation::Constant },
             normals: None,
+            colors: None,
             world_from_object: AnimatedTransform::identity(),
             material: 0,
             blur_scale: 1.0,
@@ -589,6 +612,17 @@ mod tests {
         c.widths = CurvePrimvar { values: vec![0.0, 0.8, 0.8, 0.0], interpolation: Interpolation::Vertex };
         let m = c.to_ribbons(&view).expect("valid");
         assert!((width(&m, UNMEASURED_STEPS as usize / 2) - 0.6).abs() < 1e-5, "(3 + 3) / 8 * 0.8");
+    }
+
+    #[test]
+    fn display_colors_become_the_ribbons_diffuse_colour() {
+        let mut c = strand(Basis::Linear, Wrap::Nonperiodic, line());
+        c.colors = Some(CurvePrimvar { values: vec![Vec3::X, Vec3::Y, Vec3::Z], interpolation: Interpolation::Vertex });
+        let m = c.to_ribbons(&RibbonView::from_eye(Vec3::Z * 10.0, 0.0)).expect("valid");
+        assert_eq!(m.inputs[0].input, Input::Diffuse);
+        assert_eq!(m.inputs[0].values, [Vec3::X, Vec3::X, Vec3::Y, Vec3::Y, Vec3::Z, Vec3::Z]);
+        c.colors = Some(CurvePrimvar { values: vec![Vec3::X; 2], interpolation: Interpolation::Vertex });
+        assert!(c.to_ribbons(&RibbonView::from_eye(Vec3::Z, 0.0)).is_err());
     }
 
     #[test]

@@ -92,7 +92,7 @@ impl Materials {
 /// The nearest all-purpose `material:binding` target on `prim` or an ancestor.
 /// (`bindMaterialAs = "strongerThanDescendants"`, collection bindings and purpose
 /// bindings are not read.)
-fn binding(ctx: &Ctx, stage: &Stage, prim: &sdf::Path) -> Result<Option<sdf::Path>, crate::UsdError> {
+pub(crate) fn binding(ctx: &Ctx, stage: &Stage, prim: &sdf::Path) -> Result<Option<sdf::Path>, crate::UsdError> {
     let mut path = Some(prim.clone());
     while let Some(p) = path {
         if p.is_abs_root() || p.is_empty() {

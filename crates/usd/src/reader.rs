@@ -816,8 +816,28 @@ impl Reader<'_> {
 
         let points = PointSamples::new(times, positions).map_err(|e| points_attr.invalid(e.to_string()))?;
         let material = self.materials.bound(&ctx, self.stage, path, self.frame, true, &mut self.warnings)?;
+        // The ribbons' colour: displayColor without a material, else the primvar the
+        // material's diffuseColor reader reads.
+        let colour_primvar = if crate::material::binding(&ctx, self.stage, path)?.is_none() {
+            Some("displayColor".to_owned())
+        } else {
+            self.materials.primvars[material].iter().find(|pv| pv.input == Input::Diffuse).map(|pv| pv.varname.clone())
+        };
+        let colors = match colour_primvar {
+            None => None,
+            Some(name) => {
+                let attr = Attr::new(&ctx, prim, p, format!("primvars:{name}"));
+                match attr.convert_at(self.frame, "numbers or vectors", values::primvar_values)? {
+                    None => None,
+                    Some(v) => {
+                        Some(CurvePrimvar { interpolation: curve_interpolation(&attr, v.len(), counts)?, values: v })
+                    }
+                }
+            }
+        };
         let world_from_object = self.world_of(path)?;
         Ok(Some(Curves {
+            colors,
             path: p.to_owned(),
             points,
             vertex_counts,

@@ -110,3 +110,34 @@ fn hair_from_cubic_curves_follows_the_curve_within_a_quarter_pixel() {
         "centreline: {worst:.3} px from the curve ({pieces} pieces for {length_px:.1} px), linear {worst_linear:.2} px"
     );
 }
+
+#[test]
+fn curves_without_a_material_take_their_display_color() {
+    let curve = r#"def BasisCurves "Hair" {
+    uniform token type = "cubic"
+    uniform token basis = "catmullRom"
+    uniform token wrap = "pinned"
+    int[] curveVertexCounts = [3]
+    point3f[] points = [(-2, 0, 0), (0, 1, 0), (2, 0, 0)]
+    float[] widths = [0.2, 0.3, 0.4] ( interpolation = "vertex" )
+    color3f[] primvars:displayColor = [(1, 0, 0), (0, 1, 0), (0, 0, 1)] ( interpolation = "varying" )
+}"#;
+    let dir = std::env::temp_dir().join(format!("streak-usd-curves-colour-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let file = dir.join("hair.usda");
+    std::fs::write(&file, stage(curve)).expect("write");
+    let loaded = load(&file, &LoadOptions { resolution: Some([W, H]), ..LoadOptions::default() }).expect("loads");
+    std::fs::remove_dir_all(&dir).ok();
+    let ribbon = &loaded.scene.meshes[0];
+    assert_eq!(loaded.scene.materials[ribbon.material].model, streak_scene::Model::Hair);
+    let colours = &ribbon.inputs.first().expect("displayColor").values;
+    // Varying: one colour per segment end of the two segments (pinned: n - 1).
+    assert_eq!(colours[0], glam::Vec3::X);
+    assert_eq!(colours[colours.len() - 1], glam::Vec3::Z);
+    // Pinned Catmull-Rom: through the middle point, at the segment boundary.
+    let p = ribbon.points.sample(0);
+    let centres: Vec<glam::Vec3> = (0..p.len() / 2).map(|i| (p[2 * i] + p[2 * i + 1]) * 0.5).collect();
+    let middle = centres.iter().position(|c| (*c - glam::Vec3::Y).length() < 1e-5).expect("through P1");
+    assert_eq!(colours[2 * middle], glam::Vec3::Y, "green at the segments' joint");
+    assert!((centres[0] - glam::Vec3::new(-2.0, 0.0, 0.0)).length() < 1e-5);
+}
