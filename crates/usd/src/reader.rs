@@ -553,6 +553,12 @@ impl Reader<'_> {
                 _ => return Err(orientation.invalid("expected rightHanded or leftHanded")),
             },
         };
+        // A subdivision surface's refinement plugs in here: refined faceVertexCounts
+        // and faceVertexIndices (quads or triangles) and the refinement applied to
+        // every sample of `points` replace the control mesh's before triangulation;
+        // the corners then name refined faces and face-vertices, so uniform and
+        // faceVarying primvars (refined alike, as faceVaryingLinearInterpolation
+        // says) split points below exactly as they do on a polygon mesh.
         let (corners, degenerate) =
             triangulate(&counts_attr, &indices_attr, &counts, &indices, &holes, n, left_handed)?;
         let triangles: Vec<[u32; 3]> = corners.iter().map(|c| c.map(|k| k.point)).collect();
