@@ -51,7 +51,12 @@ pub fn run(args: &InfoArgs) -> Result<(), String> {
         }
         None => println!("camera      none (a framing camera will be used)"),
     }
-    println!("lights      {}", if r.lights.is_empty() { "none".to_owned() } else { r.lights.join(", ") });
+    let lights = match (r.lights.is_empty(), scene.headlight.is_some()) {
+        (true, true) => "none (a headlight at the camera lights it)".to_owned(),
+        (true, false) => "none".to_owned(),
+        (false, _) => r.lights.join(", "),
+    };
+    println!("lights      {lights}");
     println!("materials   {}", if r.materials.is_empty() { "none".to_owned() } else { r.materials.join(", ") });
     if let Some([w, h]) = scene.resolution {
         println!("resolution  {w}x{h}");

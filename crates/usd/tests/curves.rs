@@ -99,6 +99,16 @@ fn hair_from_cubic_curves_follows_the_curve_within_a_quarter_pixel() {
     assert!(checked >= 40);
     assert!(worst <= 0.25, "the centreline is {worst} px from the curve");
 
+    // Pieces of two pixels: half as many.
+    let dir = std::env::temp_dir().join(format!("streak-usd-curves-coarse-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let file = dir.join("hair.usda");
+    std::fs::write(&file, stage(bezier)).expect("write");
+    let options = LoadOptions { resolution: Some([W, H]), curve_segment_pixels: Some(2.0), ..LoadOptions::default() };
+    let coarse = load(&file, &options).expect("loads").report.ribbon_triangles as f32 / 2.0;
+    std::fs::remove_dir_all(&dir).ok();
+    assert!((coarse - (length_px / 2.0).ceil()).abs() <= 2.0, "{coarse} pieces of 2 px along {length_px} px");
+
     // Straight segments through the control points miss it by pixels: the test can
     // tell.
     let linear = bezier.replace(r#""cubic""#, r#""linear""#);
