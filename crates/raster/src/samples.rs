@@ -28,6 +28,10 @@ pub struct SampleSet {
     /// Each sample's own time as a shutter fraction, in [0, 1): the moment at which
     /// it sees moving triangles.
     time: Vec<f32>,
+    /// Each sample's opacity cutoff in [0, 1): it sees a surface of opacity `o`
+    /// where `o` exceeds the cutoff, so a surface of opacity `o` covers that share of
+    /// the samples (stochastic transparency), a hash of (seed, pixel, sample).
+    cutoff: Vec<f32>,
     /// Per pixel, `slices + 1` offsets (relative to the pixel's first sample).
     slice_start: Vec<u16>,
     /// Per pixel, the storage offset of each sample in sample-index order: filtering
@@ -49,6 +53,7 @@ impl SampleSet {
         self.y.clear();
         self.slice.clear();
         self.time.clear();
+        self.cutoff.clear();
         self.slice_start.clear();
         self.in_order.clear();
         self.in_order.reserve(n);
@@ -56,6 +61,7 @@ impl SampleSet {
         self.y.reserve(n);
         self.slice.reserve(n);
         self.time.reserve(n);
+        self.cutoff.reserve(n);
         self.slice_start.reserve(region.area() * (slices as usize + 1));
         let mut pattern_samples: Vec<([f32; 2], f32)> = Vec::with_capacity(spp as usize);
         let mut counts = vec![0u16; slices as usize + 1];
@@ -79,6 +85,7 @@ impl SampleSet {
                 self.y.resize(first + spp as usize, 0);
                 self.slice.resize(first + spp as usize, 0);
                 self.time.resize(first + spp as usize, 0.0);
+                self.cutoff.resize(first + spp as usize, 0.0);
                 for (s, &([fx, fy], t)) in pattern_samples.iter().enumerate() {
                     // Stored at its time stratum: sorted by time, hence by slice.
                     let j = pattern.stratum(s as u32) as usize;
@@ -91,6 +98,8 @@ impl SampleSet {
                     self.y[i] = (py << crate::SUBPIXEL_BITS) + sub(fy);
                     self.slice[i] = slice_of(t) as u16;
                     self.time[i] = t;
+                    let key = sampling::hash(seed, [px as u32, py as u32], s as u32, sampling::dim::OPACITY);
+                    self.cutoff[i] = sampling::unit(key);
                 }
             }
         }
@@ -228,12 +237,16 @@ impl SampleSet {
                     if let Some(hit) = setup.test(i64::from(x), i64::from(y))
                         && hit.depth < depth[j]
                     {
-                        depth[j] = hit.depth;
-                        visibility.triangle[range.start + j] = triangle;
-                        visibility.barycentrics[range.start + j] = match &to_triangle {
+                        let b = match &to_triangle {
                             Some(m) => *m * hit.barycentrics,
                             None => hit.barycentrics,
                         };
+                        if !crate::opaque_at(setup.opacity.as_ref(), b, self.cutoff[range.start + j]) {
+                            continue;
+                        }
+                        depth[j] = hit.depth;
+                        visibility.triangle[range.start + j] = triangle;
+                        visibility.barycentrics[range.start + j] = b;
                     }
                 }
             }
@@ -321,6 +334,7 @@ impl SampleSet {
                     tested += 1;
                     if let Some(hit) = moving.test(i64::from(self.x[i]), i64::from(self.y[i]), t)
                         && hit.depth < visibility.depth[i]
+                        && crate::opaque_at(moving.opacity.as_ref(), hit.barycentrics, self.cutoff[i])
                     {
                         visibility.depth[i] = hit.depth;
                         visibility.triangle[i] = triangle;

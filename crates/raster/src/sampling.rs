@@ -19,6 +19,8 @@ pub mod dim {
     pub const POSITION_JITTER_Y: u32 = 2;
     pub const TIME: u32 = 3;
     pub const TIME_JITTER: u32 = 4;
+    /// The opacity cutoff of a sample (stochastic transparency).
+    pub const OPACITY: u32 = 5;
 }
 
 /// A 32-bit finalizer (lowbias32, by Chris Wellons).

@@ -65,9 +65,33 @@ pub struct TriangleSetup {
     /// Depth and barycentrics interpolated affinely in raster space (orthographic
     /// projection) instead of perspective-correctly.
     affine: bool,
+    /// The opacity at each corner (in the original vertex order, for the whole
+    /// triangle when this is a clipped piece); `None`: opaque. A sample keeps a hit
+    /// only where the interpolated opacity exceeds the sample's cutoff
+    /// ([`crate::SampleSet`]): stochastic transparency.
+    pub opacity: Option<[f32; 3]>,
+}
+
+/// Whether a hit at (whole-triangle) barycentrics `b` is kept by a sample whose
+/// opacity cutoff is `cutoff`: always for opaque triangles, else where the opacity
+/// interpolated at `b` exceeds it.
+#[inline]
+#[must_use]
+pub fn opaque_at(opacity: Option<&[f32; 3]>, b: Vec3, cutoff: f32) -> bool {
+    match opacity {
+        None => true,
+        Some(o) => o[0] * b.x + o[1] * b.y + o[2] * b.z > cutoff,
+    }
 }
 
 impl TriangleSetup {
+    /// The same triangle with corner opacities (see [`TriangleSetup::opacity`]).
+    #[must_use]
+    pub fn with_opacity(mut self, opacity: Option<[f32; 3]>) -> Self {
+        self.opacity = opacity;
+        self
+    }
+
     /// Sets up a triangle from raster positions (`x`, `y` in pixels) and depths
     /// (`z`, positive). `None` for degenerate (zero-area), non-finite or
     /// out-of-guard-band triangles. Both windings are accepted (no backface culling).
@@ -106,6 +130,7 @@ impl TriangleSetup {
             max,
             flipped,
             affine: false,
+            opacity: None,
         })
     }
 
@@ -255,6 +280,8 @@ pub struct MovingTriangle {
     pub max: [i64; 2],
     /// Both ends' fixed-point corners, for row spans.
     ends: [[i64; 2]; 6],
+    /// As [`TriangleSetup::opacity`].
+    pub opacity: Option<[f32; 3]>,
 }
 
 /// One oriented edge function of a [`MovingTriangle`] as a polynomial in time, in
@@ -349,6 +376,13 @@ impl EdgePoly {
 }
 
 impl MovingTriangle {
+    /// The same triangle with corner opacities (see [`TriangleSetup::opacity`]).
+    #[must_use]
+    pub fn with_opacity(mut self, opacity: Option<[f32; 3]>) -> Self {
+        self.opacity = opacity;
+        self
+    }
+
     /// The triangle with `corners` over `[t0, t1)`. `None` when a corner is
     /// non-finite, outside the guard band or not in front of the camera at either
     /// end (depth is then positive all the way between them), or `t1 < t0`.
@@ -406,6 +440,7 @@ impl MovingTriangle {
             min,
             max,
             ends,
+            opacity: None,
         })
     }
 

@@ -336,7 +336,9 @@ pub(crate) fn for_each_instance(
     let keys = prepared.keys();
     // Orthographic views interpolate depth and barycentrics affinely.
     let ortho = prepared.projection.is_orthographic();
-    let setup = |c: [Vec3; 3]| TriangleSetup::new(c).map(|s| if ortho { s.orthographic() } else { s });
+    let setup = |c: [Vec3; 3], opacity: Option<[f32; 3]>| {
+        TriangleSetup::new(c).map(|s| (if ortho { s.orthographic() } else { s }).with_opacity(opacity))
+    };
     let mut pieces: [Vec<(u32, u32, Option<LinearVertex>)>; 3] = Default::default();
     // Nearest first (by a corner's depth at the shutter's start), so that early depth
     // rejection skips most of what lies behind; the order only changes which of two
@@ -356,11 +358,12 @@ pub(crate) fn for_each_instance(
         let tri = prepared.triangles[t as usize];
         let mesh = tri.mesh as usize;
         let base = prepared.vertex_offset(mesh) as usize;
+        let opacity = corner_opacity(prepared, tri);
         if tri.vertices.iter().all(|&v| prepared.is_still(base + v as usize)) {
             let corners = tri.vertices.map(|v| prepared.position(mesh, v, 0));
             if let [Some(a), Some(b), Some(c)] = corners {
                 let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
-                match setup([a, b, c]) {
+                match setup([a, b, c], opacity) {
                     Some(setup) if !misses(lo, hi) => {
                         instances += 1;
                         raster(local, Step::Raster(&Instance::Still(setup)));
@@ -392,7 +395,7 @@ pub(crate) fn for_each_instance(
                         culled += 1;
                     } else {
                         let m = MovingTriangle::new([a, b, c], t0, if end + 1 >= keys { 1.0 } else { t1 });
-                        match m.map(|m| if ortho { m.orthographic() } else { m }) {
+                        match m.map(|m| (if ortho { m.orthographic() } else { m }).with_opacity(opacity)) {
                             Some(m) => {
                                 instances += 1;
                                 raster(local, Step::Raster(&Instance::Moving(m)));
@@ -408,7 +411,7 @@ pub(crate) fn for_each_instance(
                         prepared.clipped_pieces(mesh, tri.vertices, k, |corners, m| {
                             let lo = corners[0].min(corners[1]).min(corners[2]);
                             let hi = corners[0].max(corners[1]).max(corners[2]);
-                            match setup(corners) {
+                            match setup(corners, opacity) {
                                 Some(setup) if !misses(lo, hi) => {
                                     instances += 1;
                                     raster(local, Step::Raster(&Instance::Piece(k, setup, m)));
@@ -428,6 +431,15 @@ pub(crate) fn for_each_instance(
         }
     }
     (instances, culled)
+}
+
+/// The opacity at a triangle's corners, when its mesh gives one per vertex
+/// (`displayOpacity`, or a primvar a material's opacity reads); `None`: opaque.
+fn corner_opacity(prepared: &Prepared<'_>, tri: Triangle) -> Option<[f32; 3]> {
+    let mesh = &prepared.scene.meshes[tri.mesh as usize];
+    let input = mesh.inputs.iter().find(|i| i.input == streak_shade::Input::Opacity)?;
+    // Validated: one value per vertex.
+    Some(tri.vertices.map(|v| input.values.get(v as usize).map_or(1.0, |o| o.x)))
 }
 
 fn own_inside(own: Rect, region: Rect) -> bool {

@@ -107,6 +107,9 @@ pub enum Input {
     /// `metallic` (the first component): mixes a 4 % dielectric F0 towards the base
     /// colour as it becomes metal, after every other input is applied.
     Metallic,
+    /// `opacity` (the first component; `displayOpacity`): coverage, decided by the
+    /// renderer's visibility (stochastic transparency), not by the shader.
+    Opacity,
 }
 
 impl Material {
@@ -124,6 +127,7 @@ impl Material {
                 Input::Emissive => m.emissive = v,
                 Input::Roughness => m.roughness = v.x.clamp(0.0, 1.0),
                 Input::Metallic => metallic = Some(v.x.clamp(0.0, 1.0)),
+                Input::Opacity => {}
             }
         }
         if let Some(metallic) = metallic {

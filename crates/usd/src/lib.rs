@@ -45,8 +45,10 @@
 //!   where the gprim has none. Every interpolation (constant, uniform, vertex,
 //!   varying, faceVarying) and `:indices` is read; per-face and per-face-vertex values
 //!   split the points they differ on, so seams appear exactly where values differ.
-//!   The values become [`streak_scene::VertexInput`]s. `displayOpacity` is not read
-//!   (the renderer has no transparency).
+//!   The values become [`streak_scene::VertexInput`]s. `displayOpacity` (meshes
+//!   without a material) and UsdPreviewSurface `opacity` (a constant, or a primvar
+//!   reader's) become an opacity per vertex that the renderer's visibility resolves
+//!   stochastically (`opacityThreshold` is not read).
 //! - **BasisCurves**: `points` (time samples, or one sample with `velocities`),
 //!   `curveVertexCounts`, `type` (linear, cubic), `basis` (bezier, bspline,
 //!   catmullRom), `wrap` (nonperiodic, periodic, pinned), `widths` (constant, uniform,

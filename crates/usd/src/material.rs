@@ -28,6 +28,8 @@ pub(crate) struct Materials {
     pub list: Vec<Material>,
     /// Per material, the inputs its primvar readers drive (none for the default).
     pub primvars: Vec<Vec<PrimvarInput>>,
+    /// Per material, its UsdPreviewSurface `opacity` (or its reader's fallback).
+    pub opacity: Vec<f32>,
     /// Material prim paths in the order they were first bound.
     pub paths: Vec<String>,
     index: HashMap<(String, bool), usize>,
@@ -35,7 +37,13 @@ pub(crate) struct Materials {
 
 impl Materials {
     pub fn new() -> Self {
-        Self { list: vec![Material::default()], primvars: vec![Vec::new()], paths: Vec::new(), index: HashMap::new() }
+        Self {
+            list: vec![Material::default()],
+            primvars: vec![Vec::new()],
+            opacity: vec![1.0],
+            paths: Vec::new(),
+            index: HashMap::new(),
+        }
     }
 
     /// The material index for a gprim at `prim_path`: its nearest `material:binding`
@@ -59,11 +67,12 @@ impl Materials {
             Some(path) => read_material(ctx, stage, path, frame, warnings)?,
             None => None,
         };
-        let mut primvars = Vec::new();
-        if let Some((_, p)) = &mut material {
+        let (mut primvars, mut opacity) = (Vec::new(), 1.0);
+        if let Some((_, p, o)) = &mut material {
             primvars = std::mem::take(p);
+            opacity = *o;
         }
-        let mut material = material.map(|(m, _)| m);
+        let mut material = material.map(|(m, _, _)| m);
         if target.is_some() && material.is_none() && !hair {
             // Bound to something unusable: share the default.
             self.index.insert(key, 0);
@@ -83,6 +92,7 @@ impl Materials {
         }
         self.list.push(material);
         self.primvars.push(primvars);
+        self.opacity.push(opacity);
         let i = self.list.len() - 1;
         self.index.insert(key, i);
         Ok(i)
@@ -108,7 +118,8 @@ pub(crate) fn binding(ctx: &Ctx, stage: &Stage, prim: &sdf::Path) -> Result<Opti
     Ok(None)
 }
 
-/// Reads a Material prim's UsdPreviewSurface and the inputs primvar readers drive;
+/// Reads a Material prim's UsdPreviewSurface, the inputs primvar readers drive and
+/// its opacity;
 /// `None` (with a warning) when there is no usable one.
 fn read_material(
     ctx: &Ctx,
@@ -116,7 +127,7 @@ fn read_material(
     path: &sdf::Path,
     frame: f64,
     warnings: &mut Vec<String>,
-) -> Result<Option<(Material, Vec<PrimvarInput>)>, crate::UsdError> {
+) -> Result<Option<(Material, Vec<PrimvarInput>, f32)>, crate::UsdError> {
     let p = path.as_str();
     let Some(material) = shade::Material::get(stage, path.clone()).map_err(|e| ctx.usd(p, "material:binding", &e))?
     else {
@@ -162,10 +173,11 @@ fn read_material(
     let clearcoat = read.scalar("clearcoat", None, fallback::CLEARCOAT, warnings)?.clamp(0.0, 1.0);
     let clearcoat_roughness =
         read.scalar("clearcoatRoughness", None, fallback::CLEARCOAT_ROUGHNESS, warnings)?.clamp(0.0, 1.0);
+    let opacity = read.scalar("opacity", Some(Input::Opacity), fallback::OPACITY, warnings)?.clamp(0.0, 1.0);
     let primvars = read.primvars.into_inner();
     let material =
         Material { model: Model::Surface, diffuse, specular, roughness, emissive, clearcoat, clearcoat_roughness };
-    Ok(Some((material, primvars)))
+    Ok(Some((material, primvars, opacity)))
 }
 
 /// The shader behind a Material's surface terminal: the universal `outputs:surface`,

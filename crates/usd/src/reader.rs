@@ -632,7 +632,7 @@ impl Reader<'_> {
         // ones its primvar readers read; per-face and per-face-vertex values split
         // the points they differ on.
         let wanted: Vec<(Input, String)> = if material == 0 {
-            vec![(Input::Diffuse, "displayColor".to_owned())]
+            vec![(Input::Diffuse, "displayColor".to_owned()), (Input::Opacity, "displayOpacity".to_owned())]
         } else {
             self.materials.primvars[material].iter().map(|pv| (pv.input, pv.varname.clone())).collect()
         };
@@ -648,7 +648,7 @@ impl Reader<'_> {
         }
         // A subdivision surface carries its primvars through its refinement
         // (subdivision::refine); a polygon mesh splits its points here.
-        let deferred: subdivision::Primvars = if cage.is_some() {
+        let mut deferred: subdivision::Primvars = if cage.is_some() {
             std::mem::take(&mut read)
                 .into_iter()
                 .map(|(input, primvar)| (input, primvar.name.clone(), primvar.refinable(&counts, n)))
@@ -667,11 +667,30 @@ impl Reader<'_> {
                 (gather(&points)?, gather(&normals)?)
             }
         };
-        let inputs = read
+        let mut inputs: Vec<VertexInput> = read
             .into_iter()
             .zip(split.values)
             .map(|((input, primvar), values)| VertexInput { input, values, primvar: primvar.name })
             .collect();
+        // A material's constant opacity below 1 (no primvar gives it per vertex).
+        let opacity = self.materials.opacity[material];
+        let per_vertex = inputs.iter().any(|i| i.input == Input::Opacity);
+        let deferred_opacity = deferred.iter().any(|(i, _, _)| *i == Input::Opacity);
+        if opacity < 1.0 && !per_vertex && !deferred_opacity {
+            if cage.is_some() {
+                let constant = primvars::Refinable::Constant(Vec3::splat(opacity));
+                deferred.push((Input::Opacity, "inputs:opacity".into(), constant));
+            } else {
+                let vertices = split.points.as_ref().map_or(n, Vec::len);
+                inputs.push(VertexInput {
+                    input: Input::Opacity,
+                    values: vec![Vec3::splat(opacity); vertices],
+                    primvar: "inputs:opacity".into(),
+                });
+            }
+        }
+        // Fully opaque everywhere: no transparency to decide.
+        inputs.retain(|i| i.input != Input::Opacity || i.values.iter().any(|o| o.x < 1.0));
         let mesh = Mesh {
             path: p.to_owned(),
             points: points.into(),

@@ -104,7 +104,11 @@ fn hair_from_cubic_curves_follows_the_curve_within_a_quarter_pixel() {
     std::fs::create_dir_all(&dir).expect("temp dir");
     let file = dir.join("hair.usda");
     std::fs::write(&file, stage(bezier)).expect("write");
-    let options = LoadOptions { resolution: Some([W, H]), curve_segment_pixels: Some(2.0), ..LoadOptions::default() };
+    let options = LoadOptions {
+        dicing: Dicing { resolution: Some([W, H]), ..Dicing::default() },
+        curve_segment_pixels: Some(2.0),
+        ..LoadOptions::default()
+    };
     let coarse = load(&file, &options).expect("loads").report.ribbon_triangles as f32 / 2.0;
     std::fs::remove_dir_all(&dir).ok();
     assert!((coarse - (length_px / 2.0).ceil()).abs() <= 2.0, "{coarse} pieces of 2 px along {length_px} px");
@@ -136,7 +140,11 @@ fn curves_without_a_material_take_their_display_color() {
     std::fs::create_dir_all(&dir).expect("temp dir");
     let file = dir.join("hair.usda");
     std::fs::write(&file, stage(curve)).expect("write");
-    let loaded = load(&file, &LoadOptions { resolution: Some([W, H]), ..LoadOptions::default() }).expect("loads");
+    let loaded = load(
+        &file,
+        &LoadOptions { dicing: Dicing { resolution: Some([W, H]), ..Dicing::default() }, ..LoadOptions::default() },
+    )
+    .expect("loads");
     std::fs::remove_dir_all(&dir).ok();
     let ribbon = &loaded.scene.meshes[0];
     assert_eq!(loaded.scene.materials[ribbon.material].model, streak_scene::Model::Hair);

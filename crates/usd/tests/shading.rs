@@ -281,3 +281,93 @@ fn primvar_readers_feed_material_inputs_with_their_fallbacks() {
     let m = scene.materials[scene.meshes[0].material];
     assert_eq!((m.diffuse, m.roughness, m.emissive, m.specular), (BLUE, 0.25, Vec3::ZERO, Vec3::new(0.5, 0.5, 0.0)));
 }
+
+/// A quad at z = 1 in front of the two quads at z = 0.
+fn front(extra: &str) -> String {
+    format!(
+        r#"
+def Mesh "Front" {{
+    point3f[] points = [(-2, -1.5, 1), (2, -1.5, 1), (2, 1.5, 1), (-2, 1.5, 1)]
+    int[] faceVertexCounts = [4]
+    int[] faceVertexIndices = [0, 1, 2, 3]
+    {extra}
+}}
+"#
+    )
+}
+
+fn render_with(scene: &Scene, shading: streak_render::ShadingMode) -> streak_render::Film {
+    let options = RenderOptions {
+        width: W,
+        height: H,
+        spp: 64,
+        time_slices: 1,
+        threads: Some(2),
+        shading,
+        ..RenderOptions::default()
+    };
+    render(scene, &options, &|_, _| {}).expect("renders").film
+}
+
+/// The mean colour of a block of pixels.
+fn mean(film: &streak_render::Film, xs: std::ops::Range<u32>) -> Vec3 {
+    let mut sum = Vec3::ZERO;
+    let mut n = 0.0;
+    for y in 2..H - 2 {
+        for x in xs.clone() {
+            let p = film.rgba[(y * W + x) as usize];
+            sum += Vec3::new(p[0], p[1], p[2]);
+            n += 1.0;
+        }
+    }
+    sum / n
+}
+
+#[test]
+fn display_opacity_and_material_opacity_let_what_is_behind_show_through() {
+    let dir = Dir::new("opacity");
+    let back = quads("Back", r#"color3f[] primvars:displayColor = [(0, 0, 1)]"#);
+    // Half opaque red in front of blue: half of the samples see each.
+    let half = front(
+        r#"color3f[] primvars:displayColor = [(1, 0, 0)]
+    float[] primvars:displayOpacity = [0.5]"#,
+    );
+    let Loaded { scene, .. } = dir.load(&format!("{back}{half}"));
+    let film = render_with(&scene, streak_render::ShadingMode::Undersampled);
+    let m = mean(&film, 2..W - 2);
+    assert!((m.x - 0.5).abs() < 0.03 && (m.z - 0.5).abs() < 0.03 && (m.x + m.z - 1.0).abs() < 1e-4, "{m}");
+    // The same visibility in both modes: their difference is shading alone.
+    let regular = render_with(&scene, streak_render::ShadingMode::Regular);
+    assert_eq!(regular.depth, film.depth);
+    // Per vertex: transparent on the left, opaque on the right.
+    let ramp = front(
+        r#"color3f[] primvars:displayColor = [(1, 0, 0)]
+    float[] primvars:displayOpacity = [0, 1, 1, 0] ( interpolation = "vertex" )"#,
+    );
+    let Loaded { scene, .. } = dir.load(&format!("{back}{ramp}"));
+    let film = render_with(&scene, streak_render::ShadingMode::Undersampled);
+    let (left, right) = (mean(&film, 0..4), mean(&film, W - 4..W));
+    assert!(left.x < 0.15 && left.z > 0.85, "{left}");
+    assert!(right.x > 0.85 && right.z < 0.15, "{right}");
+    // A material's opacity: a quarter of the samples see the front.
+    let material = r#"
+def Material "Glass" {
+    token outputs:surface.connect = </Glass/Surface.outputs:surface>
+    def Shader "Surface" {
+        uniform token info:id = "UsdPreviewSurface"
+        color3f inputs:diffuseColor = (1, 0, 0)
+        float inputs:opacity = 0.25
+        token outputs:surface
+    }
+}
+"#;
+    let glass = front("rel material:binding = </Glass>");
+    let Loaded { scene, .. } = dir.load(&format!("{material}{back}{glass}"));
+    let film = render_with(&scene, streak_render::ShadingMode::Undersampled);
+    let m = mean(&film, 2..W - 2);
+    assert!((m.x - 0.25).abs() < 0.03 && (m.z - 0.75).abs() < 0.03, "{m}");
+    // Fully opaque opacity adds nothing.
+    let opaque = front(r#"float[] primvars:displayOpacity = [1]"#);
+    let Loaded { scene, .. } = dir.load(&format!("{back}{opaque}"));
+    assert!(scene.meshes.iter().all(|m| m.inputs.iter().all(|i| i.input != Input::Opacity)));
+}
