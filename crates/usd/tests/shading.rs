@@ -266,14 +266,17 @@ fn primvar_readers_feed_material_inputs_with_their_fallbacks() {
     assert_eq!(value(Input::Roughness), Some(Vec3::splat(0.75)), "float");
     assert_eq!(value(Input::Specular), Some(Vec3::new(0.1, 0.2, 0.0)), "float2");
     assert_eq!(value(Input::Emissive), Some(Vec3::new(0.25, 0.5, 0.75)), "float4");
-    let image = render_rgb(&scene);
+    // Rendered without the specular lobe (whose Fresnel term would weigh the
+    // diffuse colour): the faces differ by their diffuse colour alone, and glow.
+    let mut lambert = scene.clone();
+    let mesh = &mut lambert.meshes[0];
+    lambert.materials[mesh.material].specular = Vec3::ZERO;
+    mesh.inputs = std::sync::Arc::new(mesh.inputs.iter().filter(|i| i.input != Input::Specular).cloned().collect());
+    let image = render_rgb(&lambert);
     let glow = Vec3::new(0.25, 0.5, 0.75);
-    // Away from the specular highlight's centre? The camera is orthographic and the
-    // light along the view: the Blinn-Phong lobe is at its peak everywhere, equal
-    // on both faces, so the faces differ by their diffuse colour alone.
     let (left, right) = (pixel(&image, 8, 12), pixel(&image, 24, 12));
     assert_close(left - right, RED - GREEN, "tint per face");
-    assert!(left.x > 1.0 + glow.x - 1e-3, "red, glowing and with specular: {left}");
+    assert_close(left, RED + glow, "red and glowing");
 
     // Without the primvars: the readers' fallbacks (the float4 reader's is zero).
     let Loaded { scene, .. } = dir.load(&format!("{READERS}{}", quads("Quads", "rel material:binding = </Mat>")));
