@@ -199,13 +199,16 @@ impl RenderArgs {
         args
     }
 
-    /// How finely subdivision surfaces are refined for this render.
+    /// How finely subdivision surfaces and curves are diced for this render: measured
+    /// at the middle of the shutter whatever `--shade-time` says, so that the
+    /// geometry, and with it visibility, is the same at every shading moment and in
+    /// both shading modes.
     pub(crate) fn dicing(&self) -> streak_usd::Dicing {
         streak_usd::Dicing {
             shading_rate: self.shading_rate,
             max_level: self.dice_max,
             resolution: self.res,
-            shade_time: f64::from(self.shade_time.fraction()),
+            shade_time: 0.5,
         }
     }
 }

@@ -456,7 +456,7 @@ struct Corners {
 }
 
 /// The most material inputs a mesh gives per vertex (one of each kind).
-const MAX_INPUTS: usize = 5;
+const MAX_INPUTS: usize = 8;
 
 /// A triangle's per-vertex material inputs at its three corners.
 #[derive(Debug, Clone, Copy)]
@@ -479,17 +479,45 @@ impl Inputs {
         inputs
     }
 
-    /// The material at barycentrics `b`, or `None` when nothing varies.
-    fn material(&self, base: &streak_shade::Material, b: Vec3) -> Option<streak_shade::Material> {
+    /// The material at barycentrics `b`, or `None` when nothing varies: the
+    /// per-vertex inputs interpolated, then the `textures` looked up at the
+    /// interpolated `st` over `footprint` (st units).
+    fn material(
+        &self,
+        base: &streak_shade::Material,
+        b: Vec3,
+        textures: &[streak_shade::TextureInput],
+        footprint: f32,
+    ) -> Option<streak_shade::Material> {
         if self.count == 0 {
             return None;
         }
-        let mut at = [(streak_shade::Input::Diffuse, Vec3::ZERO); MAX_INPUTS];
-        for (k, slot) in at.iter_mut().enumerate().take(self.count) {
+        let mut at = [(streak_shade::Input::Diffuse, Vec3::ZERO); 2 * MAX_INPUTS];
+        let mut n = 0;
+        let mut st = None;
+        for k in 0..self.count {
             let v = self.values[k];
-            *slot = (self.kinds[k], v[0] * b.x + v[1] * b.y + v[2] * b.z);
+            let value = v[0] * b.x + v[1] * b.y + v[2] * b.z;
+            if self.kinds[k] == streak_shade::Input::St {
+                st = Some(value.truncate());
+                continue;
+            }
+            at[n] = (self.kinds[k], value);
+            n += 1;
         }
-        Some(base.varied(&at[..self.count]))
+        if let Some(st) = st {
+            // Textures apply after the primvars they override.
+            for t in textures.iter().take(at.len() - n) {
+                at[n] = (t.input, t.value(st, footprint));
+                n += 1;
+            }
+        }
+        Some(base.varied(&at[..n]))
+    }
+
+    /// The texture coordinates at the corners, when the mesh has them.
+    fn st(&self) -> Option<[glam::Vec2; 3]> {
+        (0..self.count).find(|&k| self.kinds[k] == streak_shade::Input::St).map(|k| self.values[k].map(Vec3::truncate))
     }
 }
 
@@ -695,9 +723,40 @@ fn shade_points(
     let base = material(prepared, tri.mesh);
     let lights = prepared.lights_at(moment);
     let lights = lights.as_ref();
+    let textures = prepared.scene.meshes[tri.mesh as usize].material;
+    let textures = prepared.scene.textures.get(textures).map_or(&[][..], Vec::as_slice);
+    // Texture coordinates per unit of world space across this triangle (isotropic).
+    let st_per_world = match (textures.is_empty(), c.inputs.st()) {
+        (false, Some(st)) => {
+            let st_area = (st[1] - st[0]).perp_dot(st[2] - st[0]).abs();
+            let world_area = (c.p[1] - c.p[0]).cross(c.p[2] - c.p[0]).length();
+            if world_area > 0.0 { (st_area / world_area).sqrt() } else { 0.0 }
+        }
+        _ => 0.0,
+    };
     for (index, (b, o)) in points.iter().zip(out.iter_mut()).enumerate() {
         let point = shading_point(eye, c, *b);
-        let varied = c.inputs.material(base, *b);
+        let footprint = if st_per_world > 0.0 {
+            // World units per pixel at the point, times the pixels this shading
+            // point stands for: one for a regular sample, the subtriangle for a node.
+            let scale = prepared.projection.scale().x.max(1e-12);
+            let per_pixel = if prepared.projection.is_orthographic() {
+                1.0 / scale
+            } else {
+                (eye - point.position).length() / scale
+            };
+            let pixels = match moment {
+                Moment::Time(_) => 1.0,
+                Moment::Shade => prepared.shading_footprint.unwrap_or_else(|| {
+                    let world_area = 0.5 * (c.p[1] - c.p[0]).cross(c.p[2] - c.p[0]).length();
+                    world_area.sqrt() / per_pixel / prepared.fixed_segments as f32
+                }),
+            };
+            st_per_world * per_pixel * pixels
+        } else {
+            0.0
+        };
+        let varied = c.inputs.material(base, *b, textures, footprint);
         let m = varied.as_ref().unwrap_or(base);
         let (key, sample) = keys(index);
         let strata = Strata { seed: prepared.seed, key, sample, count: prepared.light_samples };

@@ -126,6 +126,12 @@ pub(crate) struct Prepared<'s> {
     /// The scene's lights and its headlight, placed with the camera at the middle
     /// of the shutter (so the headlight follows the camera from frame to frame).
     pub lights: Vec<streak_shade::Light>,
+    /// The extent, in pixels, of what one undersampled shading point stands for:
+    /// the shading rate, or (`None`) a fixed level's subtriangle, measured per
+    /// triangle. Texture lookups filter over it.
+    pub shading_footprint: Option<f32>,
+    /// Segments per edge of a fixed level's subtriangles.
+    pub fixed_segments: u32,
 }
 
 impl<'s> Prepared<'s> {
@@ -202,6 +208,8 @@ impl<'s> Prepared<'s> {
             light_keys: Vec::new(),
             shade_lights: Vec::new(),
             lights: scene.lights_at(&camera, camera_time(0.5)),
+            shading_footprint: options.shading_rate,
+            fixed_segments: options.level.segments().max(1),
         };
         if !scene.light_motion.is_empty() && motion {
             let place = |t: f64| {

@@ -22,7 +22,7 @@ mod normals;
 pub use curves::{Basis, CurvePrimvar, Curves, Interpolation, MAX_STEPS, RibbonView, UNMEASURED_STEPS, Wrap};
 pub use normals::vertex_normals;
 pub use streak_raster::{ConformPolicy, Lens, Projection, ProjectionMode};
-pub use streak_shade::{Input, Light, Material, Model};
+pub use streak_shade::{Input, Light, Material, Model, TextureInput};
 pub use streak_trajectory::{AnimatedTransform, PointSamples};
 
 use glam::{Mat3, Mat4, Vec3};
@@ -370,6 +370,9 @@ pub struct Scene {
     pub source: String,
     pub meshes: Vec<Mesh>,
     pub materials: Vec<Material>,
+    /// Per material (by index into `materials`; missing entries have none), the
+    /// inputs it reads from textures.
+    pub textures: Vec<Vec<TextureInput>>,
     pub lights: Vec<Light>,
     /// Lights that move during the shutter: `(index into lights, the light in its own
     /// space, its world transform)`. The renderer places them at each moment it
@@ -400,6 +403,7 @@ impl Default for Scene {
             materials: vec![Material::default()],
             lights: Vec::new(),
             light_motion: Vec::new(),
+            textures: Vec::new(),
             headlight: None,
             camera: None,
             frame: 0.0,

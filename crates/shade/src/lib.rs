@@ -110,6 +110,38 @@ pub enum Input {
     /// `opacity` (the first component; `displayOpacity`): coverage, decided by the
     /// renderer's visibility (stochastic transparency), not by the shader.
     Opacity,
+    /// Texture coordinates (`st`, the first two components), which the material's
+    /// [`TextureInput`]s read; not itself a material input.
+    St,
+}
+
+/// A material input read from a texture (UsdUVTexture): the texture looked up at the
+/// shading point's `st` (through a UsdTransform2d), scaled and biased, one output of
+/// it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TextureInput {
+    pub input: Input,
+    pub texture: std::sync::Arc<texture::Texture>,
+    /// `None`: `outputs:rgb`; `Some(c)`: `outputs:r`, `g`, `b` or `a` (0 to 3), as
+    /// every component of the value.
+    pub channel: Option<usize>,
+    pub scale: glam::Vec4,
+    pub bias: glam::Vec4,
+    pub transform: texture::Transform2d,
+}
+
+impl TextureInput {
+    /// The input's value at texture coordinates `st` with a lookup `footprint` (in
+    /// `st` units, before the transform).
+    #[must_use]
+    pub fn value(&self, st: glam::Vec2, footprint: f32) -> Vec3 {
+        let grow = self.transform.scale.abs().max_element().max(1e-6);
+        let t = self.texture.sample(self.transform.apply(st), footprint * grow) * self.scale + self.bias;
+        match self.channel {
+            None => t.truncate(),
+            Some(c) => Vec3::splat(t[c.min(3)]),
+        }
+    }
 }
 
 impl Material {
@@ -127,7 +159,7 @@ impl Material {
                 Input::Emissive => m.emissive = v,
                 Input::Roughness => m.roughness = v.x.clamp(0.0, 1.0),
                 Input::Metallic => metallic = Some(v.x.clamp(0.0, 1.0)),
-                Input::Opacity => {}
+                Input::Opacity | Input::St => {}
             }
         }
         if let Some(metallic) = metallic {

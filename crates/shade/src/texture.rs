@@ -223,7 +223,7 @@ mod tests {
 
 /// What a texture lookup outside `[0, 1]` finds (UsdUVTexture `wrapS` / `wrapT`;
 /// `useMetadata` with no metadata in the file is `Black`, as the spec says).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Wrap {
     #[default]
     Black,

@@ -103,6 +103,15 @@ pub mod preview_surface {
 
 /// `UsdPrimvarReader_float`, `_float2`, `_float3`, `_float4`: `inputs:fallback` is
 /// zero in every component.
+/// UsdUVTexture (UsdPreviewSurface specification, "Texture Reader").
+pub mod uv_texture {
+    pub const SCALE: [f32; 4] = [1.0, 1.0, 1.0, 1.0];
+    pub const BIAS: [f32; 4] = [0.0, 0.0, 0.0, 0.0];
+    pub const FALLBACK: [f32; 4] = [0.0, 0.0, 0.0, 1.0];
+    pub const WRAP: &str = "useMetadata";
+    pub const SOURCE_COLOR_SPACE: &str = "auto";
+}
+
 pub mod primvar_reader {
     pub const FALLBACK: [f32; 4] = [0.0; 4];
 }

@@ -6,8 +6,11 @@ use glam::Vec3;
 use openusd::schemas::shade;
 use openusd::sdf::{self, Value};
 use openusd::usd::{Prim, SchemaBase, Stage};
+use std::cell::RefCell;
 use std::collections::HashMap;
-use streak_scene::{Input, Material, Model};
+use std::sync::Arc;
+use streak_scene::{Input, Material, Model, TextureInput};
+use streak_shade::texture::{Texture, Transform2d, Wrap};
 
 /// A material input driven by a `UsdPrimvarReader_*`: the gprim's primvar
 /// `varname`, where it has one; the material holds the reader's fallback for gprims
@@ -30,6 +33,10 @@ pub(crate) struct Materials {
     pub primvars: Vec<Vec<PrimvarInput>>,
     /// Per material, its UsdPreviewSurface `opacity` (or its reader's fallback).
     pub opacity: Vec<f32>,
+    /// Per material, the inputs it reads from textures.
+    pub textures: Vec<Vec<TextureInput>>,
+    /// Textures read so far, by file, colour space and wrap modes.
+    cache: RefCell<HashMap<TextureKey, Arc<Texture>>>,
     /// Material prim paths in the order they were first bound.
     pub paths: Vec<String>,
     index: HashMap<(String, bool), usize>,
@@ -41,6 +48,8 @@ impl Materials {
             list: vec![Material::default()],
             primvars: vec![Vec::new()],
             opacity: vec![1.0],
+            textures: vec![Vec::new()],
+            cache: RefCell::default(),
             paths: Vec::new(),
             index: HashMap::new(),
         }
@@ -64,15 +73,16 @@ impl Materials {
             return Ok(i);
         }
         let mut material = match &target {
-            Some(path) => read_material(ctx, stage, path, frame, warnings)?,
+            Some(path) => read_material(ctx, stage, path, frame, &self.cache, warnings)?,
             None => None,
         };
-        let (mut primvars, mut opacity) = (Vec::new(), 1.0);
-        if let Some((_, p, o)) = &mut material {
-            primvars = std::mem::take(p);
-            opacity = *o;
+        let (mut primvars, mut opacity, mut textures) = (Vec::new(), 1.0, Vec::new());
+        if let Some(read) = &mut material {
+            primvars = std::mem::take(&mut read.primvars);
+            opacity = read.opacity;
+            textures = std::mem::take(&mut read.textures);
         }
-        let mut material = material.map(|(m, _, _)| m);
+        let mut material = material.map(|read| read.material);
         if target.is_some() && material.is_none() && !hair {
             // Bound to something unusable: share the default.
             self.index.insert(key, 0);
@@ -93,6 +103,7 @@ impl Materials {
         self.list.push(material);
         self.primvars.push(primvars);
         self.opacity.push(opacity);
+        self.textures.push(textures);
         let i = self.list.len() - 1;
         self.index.insert(key, i);
         Ok(i)
@@ -118,16 +129,27 @@ pub(crate) fn binding(ctx: &Ctx, stage: &Stage, prim: &sdf::Path) -> Result<Opti
     Ok(None)
 }
 
-/// Reads a Material prim's UsdPreviewSurface, the inputs primvar readers drive and
-/// its opacity;
-/// `None` (with a warning) when there is no usable one.
+/// What a Material prim gives: its UsdPreviewSurface, the inputs primvar readers and
+/// textures drive, and its opacity.
+struct ReadMaterial {
+    material: Material,
+    primvars: Vec<PrimvarInput>,
+    textures: Vec<TextureInput>,
+    opacity: f32,
+}
+
+type TextureKey = (std::path::PathBuf, crate::texture::ColorSpace, [Wrap; 2]);
+
+/// Reads a Material prim's UsdPreviewSurface; `None` (with a warning) when there is
+/// no usable one.
 fn read_material(
     ctx: &Ctx,
     stage: &Stage,
     path: &sdf::Path,
     frame: f64,
+    cache: &RefCell<HashMap<TextureKey, Arc<Texture>>>,
     warnings: &mut Vec<String>,
-) -> Result<Option<(Material, Vec<PrimvarInput>, f32)>, crate::UsdError> {
+) -> Result<Option<ReadMaterial>, crate::UsdError> {
     let p = path.as_str();
     let Some(material) = shade::Material::get(stage, path.clone()).map_err(|e| ctx.usd(p, "material:binding", &e))?
     else {
@@ -149,7 +171,17 @@ fn read_material(
     }
     let prim = shader.prim().clone();
     use crate::defaults::preview_surface as fallback;
-    let read = Inputs { ctx, stage, prim: &prim, path: &shader_path, frame, primvars: std::cell::RefCell::default() };
+    let read = Inputs {
+        ctx,
+        stage,
+        prim: &prim,
+        path: &shader_path,
+        frame,
+        primvars: RefCell::default(),
+        textures: RefCell::default(),
+        cache,
+        warnings: RefCell::default(),
+    };
     let mut diffuse =
         read.color("diffuseColor", Input::Diffuse, Vec3::from_array(fallback::DIFFUSE_COLOR), warnings)?;
     let emissive =
@@ -174,10 +206,12 @@ fn read_material(
     let clearcoat_roughness =
         read.scalar("clearcoatRoughness", None, fallback::CLEARCOAT_ROUGHNESS, warnings)?.clamp(0.0, 1.0);
     let opacity = read.scalar("opacity", Some(Input::Opacity), fallback::OPACITY, warnings)?.clamp(0.0, 1.0);
+    warnings.append(&mut read.warnings.borrow_mut());
     let primvars = read.primvars.into_inner();
+    let textures = read.textures.into_inner();
     let material =
         Material { model: Model::Surface, diffuse, specular, roughness, emissive, clearcoat, clearcoat_roughness };
-    Ok(Some((material, primvars, opacity)))
+    Ok(Some(ReadMaterial { material, primvars, textures, opacity }))
 }
 
 /// The shader behind a Material's surface terminal: the universal `outputs:surface`,
@@ -229,8 +263,14 @@ struct Inputs<'a> {
     prim: &'a Prim,
     path: &'a str,
     frame: f64,
-    /// The inputs found connected to primvar readers so far.
-    primvars: std::cell::RefCell<Vec<PrimvarInput>>,
+    /// The inputs found connected to primvar readers so far (and the texture
+    /// coordinates textures read, as [`Input::St`]).
+    primvars: RefCell<Vec<PrimvarInput>>,
+    /// The inputs found connected to textures so far.
+    textures: RefCell<Vec<TextureInput>>,
+    cache: &'a RefCell<HashMap<TextureKey, Arc<Texture>>>,
+    /// Warnings found while following connections.
+    warnings: RefCell<Vec<String>>,
 }
 
 enum Source {
@@ -248,6 +288,14 @@ enum Source {
         varname: String,
         fallback: Option<Value>,
         reader: String,
+    },
+    /// Connected to a readable UsdUVTexture looked up at the primvar `varname`
+    /// (`input` still to be set); `constant` is the value where a gprim has no such
+    /// primvar (the texture's fallback), or everywhere when `st` is not a primvar.
+    Texture {
+        texture: TextureInput,
+        varname: Option<String>,
+        constant: glam::Vec4,
     },
     None,
 }
@@ -285,6 +333,7 @@ impl Inputs<'_> {
                 // The value authored on the connected input itself, else the
                 // shader's `inputs:fallback` (UsdUVTexture, UsdPrimvarReader_*).
                 let authored = attr.at(self.frame)?;
+                let own = authored.clone();
                 let fallback = match authored {
                     Some(v) => Some(v),
                     None => Attr::new(self.ctx, &source_prim, &source_path, "inputs:fallback").at(self.frame)?,
@@ -294,7 +343,9 @@ impl Inputs<'_> {
                     let reader = Inputs {
                         prim: &source_prim,
                         path: &source_path,
-                        primvars: std::cell::RefCell::default(),
+                        primvars: RefCell::default(),
+                        textures: RefCell::default(),
+                        warnings: RefCell::default(),
                         ..*self
                     };
                     let varname = match reader.resolve("varname")? {
@@ -303,6 +354,12 @@ impl Inputs<'_> {
                     };
                     let fallback = Attr::new(self.ctx, &source_prim, &source_path, "inputs:fallback").at(self.frame)?;
                     return Ok(Source::Primvar { varname, fallback, reader: source_path });
+                }
+                if id == "UsdUVTexture"
+                    && let Some(texture) =
+                        self.uv_texture(&source_prim, &source_path, source.split_property().map(|(_, n)| n), own)?
+                {
+                    return Ok(texture);
                 }
                 let what = if id == "UsdUVTexture" {
                     let file = Attr::new(self.ctx, &source_prim, &source_path, "inputs:file")
@@ -358,6 +415,9 @@ impl Inputs<'_> {
                 self.primvars.borrow_mut().push(PrimvarInput { input, varname });
                 return Ok(used);
             }
+            Source::Texture { mut texture, varname, constant } => {
+                return Ok(self.textured(input, &mut texture, varname, constant));
+            }
             Source::Shader { what, fallback, .. } => {
                 let used = fallback.as_ref().and_then(values::vec4_rgb).map_or(default, |c| c.as_vec3());
                 warnings.push(format!(
@@ -405,6 +465,19 @@ impl Inputs<'_> {
                 }
                 return Ok(used);
             }
+            Source::Texture { mut texture, varname, constant } => {
+                return match input {
+                    Some(input) => Ok(self.textured(input, &mut texture, varname, constant).x),
+                    None => {
+                        let used = constant.x;
+                        warnings.push(format!(
+                            "{}: inputs:{base} is connected to a texture, which is not supported there; using {used}",
+                            self.path
+                        ));
+                        Ok(used)
+                    }
+                };
+            }
             Source::Shader { what, fallback, channel } => {
                 let used = fallback
                     .as_ref()
@@ -426,5 +499,247 @@ impl Inputs<'_> {
                 format!("expected a number, got {}", values::kind(&value)),
             )),
         }
+    }
+
+    /// Records that `input` reads `texture` at the primvar `varname` (or is its
+    /// constant), and returns the value to use where a gprim has no such primvar.
+    fn textured(
+        &self,
+        input: Input,
+        texture: &mut TextureInput,
+        varname: Option<String>,
+        constant: glam::Vec4,
+    ) -> Vec3 {
+        let value = match texture.channel {
+            None => constant.truncate(),
+            Some(c) => Vec3::splat(constant[c.min(3)]),
+        };
+        let Some(varname) = varname else { return value };
+        texture.input = input;
+        self.textures.borrow_mut().push(texture.clone());
+        let mut primvars = self.primvars.borrow_mut();
+        match primvars.iter().find(|p| p.input == Input::St) {
+            Some(first) if first.varname != varname => {
+                // One set of texture coordinates per material: the first one read.
+                drop(primvars);
+                return value;
+            }
+            Some(_) => {}
+            None => primvars.push(PrimvarInput { input: Input::St, varname }),
+        }
+        value
+    }
+
+    /// A UsdUVTexture at `prim` read through `output` (`outputs:rgb`, `r`, ...), or
+    /// `None` when it cannot be used (a warning says why, and the caller falls back).
+    fn uv_texture(
+        &self,
+        prim: &Prim,
+        path: &str,
+        output: Option<&str>,
+        own: Option<Value>,
+    ) -> Result<Option<Source>, crate::UsdError> {
+        let attr = |name: &str| Attr::new(self.ctx, prim, path, name.to_owned()).at(self.frame);
+        let token = |name: &str| -> Result<Option<String>, crate::UsdError> {
+            Ok(attr(name)?.as_ref().and_then(values::token).map(str::to_owned))
+        };
+        let vec4 = |name: &str, default: [f32; 4]| -> Result<glam::Vec4, crate::UsdError> {
+            let Some(v) = attr(name)? else { return Ok(glam::Vec4::from_array(default)) };
+            let c = |i| values::component(&v, i).map(|x| x as f32);
+            match (c(0), c(1), c(2), c(3)) {
+                (Some(x), Some(y), Some(z), Some(w))
+                    if x.is_finite() && y.is_finite() && z.is_finite() && w.is_finite() =>
+                {
+                    Ok(glam::Vec4::new(x, y, z, w))
+                }
+                _ => Err(self.ctx.invalid(path, name, format!("expected a finite float4, got {}", values::kind(&v)))),
+            }
+        };
+        use crate::defaults::uv_texture as fallback;
+        let scale = vec4("inputs:scale", fallback::SCALE)?;
+        let bias = vec4("inputs:bias", fallback::BIAS)?;
+        // Where the texture cannot be read: the value authored on the connected input
+        // itself, else the texture's `inputs:fallback`.
+        let fallback_value = match own.as_ref().and_then(values::vec4_rgb) {
+            Some(c) if c.is_finite() => c.as_vec3().extend(1.0),
+            _ => match own.as_ref().and_then(values::scalar) {
+                Some(x) if x.is_finite() => glam::Vec4::splat(x as f32),
+                _ => vec4("inputs:fallback", fallback::FALLBACK)?,
+            },
+        };
+        let wrap = |name: &str| -> Result<Wrap, crate::UsdError> {
+            Ok(match token(name)?.as_deref().unwrap_or(fallback::WRAP) {
+                "clamp" => Wrap::Clamp,
+                "repeat" => Wrap::Repeat,
+                "mirror" => Wrap::Mirror,
+                // `useMetadata` without metadata in the file: black, as the spec says.
+                "black" | "useMetadata" => Wrap::Black,
+                other => {
+                    return Err(self.ctx.invalid(
+                        path,
+                        name,
+                        format!("{other} is not black, clamp, repeat, mirror or useMetadata"),
+                    ));
+                }
+            })
+        };
+        let wraps = [wrap("inputs:wrapS")?, wrap("inputs:wrapT")?];
+        let space = match token("inputs:sourceColorSpace")?.as_deref().unwrap_or(fallback::SOURCE_COLOR_SPACE) {
+            "sRGB" => crate::texture::ColorSpace::Srgb,
+            "raw" => crate::texture::ColorSpace::Raw,
+            _ => crate::texture::ColorSpace::Auto,
+        };
+        let channel = match output {
+            Some("outputs:r") => Some(0),
+            Some("outputs:g") => Some(1),
+            Some("outputs:b") => Some(2),
+            Some("outputs:a") => Some(3),
+            _ => None,
+        };
+        let (authored, resolved) = match attr("inputs:file")? {
+            Some(Value::AssetPath(a)) => (a.as_str().to_owned(), a.resolved_path().map(str::to_owned)),
+            Some(other) => (values::token(&other).unwrap_or_default().to_owned(), None),
+            None => (String::new(), None),
+        };
+        if authored.is_empty() {
+            return Ok(Some(Source::Texture {
+                texture: self.placeholder(fallback_value, channel),
+                varname: None,
+                constant: fallback_value,
+            }));
+        }
+        let file = crate::texture::resolve(std::path::Path::new(&self.ctx.file), &authored, resolved.as_deref());
+        let key = (file.clone(), space, wraps);
+        let cached = self.cache.borrow().get(&key).cloned();
+        let texture = match cached {
+            Some(t) => Some(t),
+            None => match crate::texture::load_rgba(&file, space) {
+                Ok(image) => {
+                    let t = Texture::new(image.width, image.height, image.texels, wraps).map(Arc::new);
+                    if let Some(t) = &t {
+                        self.cache.borrow_mut().insert(key, t.clone());
+                    }
+                    t
+                }
+                Err(e) => {
+                    // The fallback stands for a texture that cannot be read.
+                    self.warn(format!(
+                        "{path}: inputs:file: cannot read {} ({e}); using {fallback_value}",
+                        file.display()
+                    ));
+                    None
+                }
+            },
+        };
+        let Some(texture) = texture else {
+            return Ok(Some(Source::Texture {
+                texture: self.placeholder(fallback_value, channel),
+                varname: None,
+                constant: fallback_value,
+            }));
+        };
+        // inputs:st: a primvar reader, possibly through a UsdTransform2d.
+        let (varname, transform, st) = self.texture_coordinates(prim, path)?;
+        let input = TextureInput { input: Input::Diffuse, texture, channel, scale, bias, transform };
+        Ok(Some(match varname {
+            Some(varname) => Source::Texture { constant: fallback_value, varname: Some(varname), texture: input },
+            None => {
+                // A constant st: the texture's value there, everywhere.
+                let at = input.texture.sample(transform.apply(st), 0.0) * scale + bias;
+                Source::Texture { constant: at, varname: None, texture: input }
+            }
+        }))
+    }
+
+    /// A texture input standing for nothing read: only its constant is used.
+    fn placeholder(&self, value: glam::Vec4, channel: Option<usize>) -> TextureInput {
+        let texture = Arc::new(Texture::new(1, 1, vec![value], [Wrap::Clamp; 2]).unwrap_or_else(|| unreachable!()));
+        TextureInput {
+            input: Input::Diffuse,
+            texture,
+            channel,
+            scale: glam::Vec4::ONE,
+            bias: glam::Vec4::ZERO,
+            transform: Transform2d::default(),
+        }
+    }
+
+    /// One warning per message (a texture read for several inputs fails once).
+    fn warn(&self, message: String) {
+        let mut warnings = self.warnings.borrow_mut();
+        if !warnings.contains(&message) {
+            warnings.push(message);
+        }
+    }
+
+    /// What a UsdUVTexture's `inputs:st` reads: the primvar of a connected
+    /// `UsdPrimvarReader_float2` (through a `UsdTransform2d`, whose transform is
+    /// returned), or no primvar and the authored constant.
+    fn texture_coordinates(
+        &self,
+        prim: &Prim,
+        path: &str,
+    ) -> Result<(Option<String>, Transform2d, glam::Vec2), crate::UsdError> {
+        let mut transform = Transform2d::default();
+        let mut prim = prim.clone();
+        let mut input = "inputs:st".to_owned();
+        for _ in 0..MAX_HOPS {
+            let prim_path = prim.path().as_str().to_owned();
+            let attr = Attr::new(self.ctx, &prim, &prim_path, input.clone());
+            let sources = attr.attr.connections().map_err(|e| self.ctx.usd(&prim_path, &input, &e))?;
+            let Some(source) = sources.into_iter().next() else {
+                let st = attr.at(self.frame)?.as_ref().and_then(values::vec2).unwrap_or([0.0, 0.0]);
+                return Ok((None, transform, glam::Vec2::new(st[0] as f32, st[1] as f32)));
+            };
+            let source_prim = self.stage.prim(source.prim_path());
+            let source_path = source_prim.path().as_str().to_owned();
+            let Some(shader) = shade::Shader::get(self.stage, source.prim_path())
+                .map_err(|e| self.ctx.usd(&source_path, "info:id", &e))?
+            else {
+                // A NodeGraph or Material interface: follow it.
+                let Some((_, name)) = source.split_property() else { break };
+                input = name.to_owned();
+                prim = source_prim;
+                continue;
+            };
+            let id = shader.id().map_err(|e| self.ctx.usd(&source_path, "info:id", &e))?.unwrap_or_default();
+            let value = |name: &str| Attr::new(self.ctx, &source_prim, &source_path, name.to_owned()).at(self.frame);
+            match id.as_str() {
+                "UsdTransform2d" => {
+                    let v2 = |name: &str, d: [f32; 2]| -> Result<glam::Vec2, crate::UsdError> {
+                        Ok(value(name)?
+                            .as_ref()
+                            .and_then(values::vec2)
+                            .map_or(glam::Vec2::from_array(d), |v| glam::Vec2::new(v[0] as f32, v[1] as f32)))
+                    };
+                    let rotation = value("inputs:rotation")?.as_ref().and_then(values::scalar).unwrap_or(0.0) as f32;
+                    // Transforms nest: the one nearer the texture applies last.
+                    let inner = Transform2d {
+                        scale: v2("inputs:scale", [1.0, 1.0])?,
+                        rotation,
+                        translation: v2("inputs:translation", [0.0, 0.0])?,
+                    };
+                    if transform != Transform2d::default() {
+                        self.warn(format!("{path}: nested UsdTransform2d nodes: using the nearest one"));
+                    } else {
+                        transform = inner;
+                    }
+                    input = "inputs:in".to_owned();
+                    prim = source_prim;
+                }
+                id if id.starts_with("UsdPrimvarReader_") => {
+                    let varname =
+                        value("inputs:varname")?.as_ref().and_then(values::token).unwrap_or_default().to_owned();
+                    return Ok((Some(varname).filter(|v| !v.is_empty()), transform, glam::Vec2::ZERO));
+                }
+                other => {
+                    self.warn(format!(
+                        "{path}: inputs:st is connected to a {other} shader, which is not supported; using st = (0, 0)"
+                    ));
+                    break;
+                }
+            }
+        }
+        Ok((None, transform, glam::Vec2::ZERO))
     }
 }

@@ -282,6 +282,7 @@ impl Reader<'_> {
             materials: Vec::new(),
             lights,
             light_motion,
+            textures: Vec::new(),
             camera,
             frame: self.frame,
             time_codes_per_second: self.tcps,
@@ -348,6 +349,7 @@ impl Reader<'_> {
         }
 
         scene.materials = std::mem::take(&mut self.materials.list);
+        scene.textures = std::mem::take(&mut self.materials.textures);
         scene.validate().map_err(|e| self.scene_error(e))?;
 
         for e in self.stage.composition_errors() {

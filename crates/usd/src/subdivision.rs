@@ -279,11 +279,13 @@ pub(crate) fn refine(
                 (refined.gather(origin).ok_or_else(missing)?, normals.gather(origin).ok_or_else(missing)?)
             }
         };
-        let inputs: Vec<VertexInput> = carried
+        let mut inputs: Vec<VertexInput> = carried
             .into_iter()
             .zip(split.values)
             .map(|((input, primvar), values)| VertexInput { input, values, primvar: primvar.name })
             .collect();
+        // Fully opaque everywhere: no transparency to decide (as for polygon meshes).
+        inputs.retain(|i| i.input != streak_scene::Input::Opacity || i.values.iter().any(|o| o.x < 1.0));
         mesh.normals = Some(normals.into());
         mesh.points = points.into();
         mesh.triangles = split.triangles.into();

@@ -141,6 +141,14 @@ fn palette(scene: &streak_scene::Scene) -> Vec<Vec3> {
             Some(i) => colours.extend(i.values.iter().copied()),
             None => colours.push(scene.materials[m.material].diffuse),
         }
+        // A diffuse texture's colours, a 16 x 16 grid of its 1/16-wide averages.
+        let textures = scene.textures.get(m.material).map_or(&[][..], Vec::as_slice);
+        for t in textures.iter().filter(|t| t.input == streak_scene::Input::Diffuse) {
+            for k in 0..256 {
+                let st = glam::Vec2::new((k % 16) as f32 + 0.5, (k / 16) as f32 + 0.5) / 16.0;
+                colours.push(t.value(st, 1.0 / 16.0));
+            }
+        }
     }
     // One entry per chromaticity (greys of any lightness are one colour here).
     let key = |c: &Vec3| chroma(*c).map(|k| (k * 100.0).round().to_array().map(|x| x as i32));

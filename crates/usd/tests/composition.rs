@@ -37,9 +37,12 @@ fn mesh<'a>(scene: &'a streak_scene::Scene, path: &str) -> &'a streak_scene::Mes
     scene.meshes.iter().find(|m| m.path == path).unwrap_or_else(|| panic!("no mesh {path}"))
 }
 
+/// A polygon mesh (not a subdivision surface, USD's default): these tests are about
+/// composition, and count and share meshes as authored.
 const TRIANGLE: &str = r#"point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]
         int[] faceVertexCounts = [3]
-        int[] faceVertexIndices = [0, 1, 2]"#;
+        int[] faceVertexIndices = [0, 1, 2]
+        uniform token subdivisionScheme = "none""#;
 
 #[test]
 fn sublayer_offsets_and_scales_retime_their_samples() {
@@ -63,6 +66,7 @@ def Mesh "Morphing" {
     point3f[] points.timeSamples = { 0: [(0, 0, 0), (1, 0, 0), (0, 1, 0)], 4: [(0, 0, 0), (1, 0, 0), (0, 5, 0)] }
     int[] faceVertexCounts = [3]
     int[] faceVertexIndices = [0, 1, 2]
+    uniform token subdivisionScheme = "none"
 }
 "#,
     );
@@ -159,7 +163,8 @@ fn a_thousand_instances_of_three_prototypes_share_three_meshes() {
         }
         text.push_str(&format!(
             "    def Xform \"P{k}\" {{\n        def Mesh \"Geo\" {{\n            point3f[] points = [{}]\n            \
-             int[] faceVertexCounts = [{}]\n            int[] faceVertexIndices = [{}]\n        }}\n    }}\n",
+             int[] faceVertexCounts = [{}]\n            int[] faceVertexIndices = [{}]\n            \
+             uniform token subdivisionScheme = \"none\"\n        }}\n    }}\n",
             points.join(", "),
             vec!["4"; n * n].join(", "),
             indices.join(", "),

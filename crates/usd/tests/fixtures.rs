@@ -248,11 +248,14 @@ fn features_lights_and_materials() {
     // Bound on an ancestor.
     let green = scene.materials[mesh(&scene, "/World/Green/Inner/Mesh").material];
     assert!(close(green.diffuse, Vec3::new(0.1, 0.7, 0.2), 1e-6) && (green.roughness - 0.3).abs() < 1e-6);
-    // A texture-connected input takes the texture's fallback, with a warning.
+    // A texture that cannot be read (albedo.png is not there) gives the value
+    // authored on the connected input, with one warning naming the file.
     let textured = scene.materials[mesh(&scene, "/World/TexturedMesh").material];
     assert!(close(textured.diffuse, Vec3::new(0.2, 0.4, 0.6), 1e-6), "{}", textured.diffuse);
     assert!((textured.roughness - 0.9).abs() < 1e-6);
-    assert!(report.warnings.iter().any(|w| w.contains("inputs:diffuseColor is connected to a texture (albedo.png)")));
+    let unread: Vec<&String> =
+        report.warnings.iter().filter(|w| w.contains("cannot read") && w.contains("albedo.png")).collect();
+    assert_eq!(unread.len(), 1, "{:?}", report.warnings);
     assert_eq!(report.materials, ["/World/Looks/Green", "/World/Looks/Textured"]);
     // Unbound meshes use the default material.
     assert_eq!(mesh(&scene, "/World/Topology").material, 0);

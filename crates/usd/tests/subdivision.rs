@@ -76,7 +76,8 @@ fn catmull_clark_meshes_render_their_limit_surface() {
     let dir = TempDir::new("cube");
     let file = dir.stage("cube.usda", &cube(""));
     let Loaded { scene, report } = open(&file, &with(3, [640, 480]));
-    assert!(report.warnings.is_empty(), "{:?}", report.warnings);
+    // (The stage has no lights: the headlight's one line is the only warning.)
+    assert!(report.warnings.iter().all(|w| w.contains("headlight")), "{:?}", report.warnings);
     let mesh = &scene.meshes[0];
     // The cube spans about 120 px at 640x480: 3 levels (the cap) of 6 * 4^3 quads.
     assert_eq!(mesh.triangles.len(), 6 * 64 * 2);
@@ -257,11 +258,17 @@ fn spinning_pyramids_keep_their_creases_and_corners() {
             "Pyramid_NoCreases" => assert!(shrink > 0.05, "{name}: {shrink}"),
             // Sharp outer edges: the pyramid's corners stay put, so its bounds do.
             "Pyramid_EdgeCreases" => assert!(shrink.abs() < 1e-5, "{name}: {shrink}"),
-            // Two sharp corners (points 0 and 2) stay exactly where they are.
+            // Two sharp corners (points 0 and 2) stay exactly where they are, and no
+            // smooth point does. (Counted by position: the displayColor primvars
+            // split the control points, so their indices are not the authored ones.)
             _ => {
-                for v in [0, 2] {
-                    assert!(rp.iter().any(|q| (*q - cp[v]).length() < 1e-6), "{name}: corner {v}");
+                let mut kept: Vec<Vec3> = Vec::new();
+                for q in &cp {
+                    if rp.iter().any(|r| (*r - *q).length() < 1e-6) && !kept.iter().any(|k| (*k - *q).length() < 1e-6) {
+                        kept.push(*q);
+                    }
                 }
+                assert_eq!(kept.len(), 2, "{name}: control points kept exactly: {kept:?}");
                 assert!(shrink > 0.0);
             }
         }
