@@ -222,20 +222,31 @@ pub(crate) struct Split {
 pub(crate) fn split(corners: &[[Corner; 3]], points: usize, primvars: &[&Primvar]) -> Split {
     let splitting: Vec<&Primvar> = primvars.iter().copied().filter(|p| p.interpolation.splits()).collect();
     let first_corner = |point: usize| -> Corner { Corner { face: 0, face_vertex: 0, point: point as u32 } };
-    if splitting.is_empty() {
+    if splitting.is_empty() || corners.is_empty() {
         // Every primvar is constant or per point.
         let values = primvars.iter().map(|p| (0..points).map(|i| p.value(first_corner(i))).collect()).collect();
         let triangles = corners.iter().map(|c| c.map(|k| k.point)).collect();
         return Split { triangles, points: None, values };
     }
-    // A vertex per (point, value indices of the splitting primvars).
+    // A vertex per (point, value indices of the splitting primvars). Each point
+    // keeps its own index for the first values it is seen with; the other
+    // combinations are new vertices after the points.
     let mut index: HashMap<(u32, Vec<u32>), u32> = HashMap::new();
-    let mut origin: Vec<Corner> = Vec::new();
+    let mut origin: Vec<Corner> = (0..points).map(first_corner).collect();
+    let mut seen = vec![false; points];
     let mut triangles = Vec::with_capacity(corners.len());
     for tri in corners {
         let mut out = [0u32; 3];
         for (o, &corner) in out.iter_mut().zip(tri) {
             let key: Vec<u32> = splitting.iter().map(|p| p.value_index(corner) as u32).collect();
+            let point = corner.point as usize;
+            if !seen[point] {
+                seen[point] = true;
+                origin[point] = corner;
+                index.insert((corner.point, key), corner.point);
+                *o = corner.point;
+                continue;
+            }
             let next = origin.len() as u32;
             *o = *index.entry((corner.point, key)).or_insert_with(|| {
                 origin.push(corner);
@@ -286,8 +297,10 @@ mod tests {
     fn uniform_and_face_varying_values_split_points_only_where_they_differ() {
         let uniform = primvar(Interpolation::Uniform, vec![1.0, 2.0], None);
         let s = split(&corners(), 4, &[&uniform]);
-        // Points 1 and 2 are on both faces: 6 vertices.
-        assert_eq!(s.points.as_deref(), Some(&[0, 1, 2, 2, 1, 3][..]));
+        // Points 1 and 2 keep their indices for face 0 and get new vertices 5 and 4
+        // for face 1.
+        assert_eq!(s.points.as_deref(), Some(&[0, 1, 2, 3, 2, 1][..]));
+        assert_eq!(s.triangles, vec![[0, 1, 2], [4, 5, 3]]);
         assert_eq!(s.values[0], [1.0, 1.0, 1.0, 2.0, 2.0, 2.0].map(Vec3::splat));
         // The same value on both faces through indices: no seam.
         let same = primvar(Interpolation::Uniform, vec![4.0], Some(vec![0, 0]));
@@ -297,8 +310,8 @@ mod tests {
         // faceVarying, indexed: point 1 shares its value, point 2 does not.
         let fv = primvar(Interpolation::FaceVarying, vec![0.0, 1.0, 2.0, 3.0, 4.0], Some(vec![0, 1, 2, 3, 1, 4]));
         let s = split(&corners(), 4, &[&fv]);
-        assert_eq!(s.points.as_deref(), Some(&[0, 1, 2, 2, 3][..]));
-        assert_eq!(s.triangles, vec![[0, 1, 2], [3, 1, 4]]);
-        assert_eq!(s.values[0], [0.0, 1.0, 2.0, 3.0, 4.0].map(Vec3::splat));
+        assert_eq!(s.points.as_deref(), Some(&[0, 1, 2, 3, 2][..]));
+        assert_eq!(s.triangles, vec![[0, 1, 2], [4, 1, 3]]);
+        assert_eq!(s.values[0], [0.0, 1.0, 2.0, 4.0, 3.0].map(Vec3::splat));
     }
 }

@@ -9,6 +9,8 @@ use crate::primvars::{self, Corner, Interpolation, Primvar, Refinable};
 use crate::{Dicing, UsdError, values};
 use glam::Vec3;
 use openusd::usd::Prim;
+use std::collections::HashMap;
+use std::sync::Arc;
 use streak_scene::{Input, PointSamples, Scene, VertexInput};
 use streak_surface::{Boundary, Cage, Options, Scheme, Surface, SurfaceError, TriangleRule};
 
@@ -171,6 +173,9 @@ pub(crate) fn refine(
     let time = if scene.motion_blur { camera.shutter_time(scene.frame, shade_time) } else { scene.frame };
     let camera_from_world = camera.world_from_camera.eval(time).inverse();
     let rate = if dicing.shading_rate.is_finite() && dicing.shading_rate > 0.0 { dicing.shading_rate } else { 1.0 };
+    // Instances of one prototype share their control points (one `Arc`): refined
+    // alike, they share the refinement too.
+    let mut shared: HashMap<(usize, u8), Refined> = HashMap::new();
     for Pending { mesh, cage, options, primvars } in pending {
         let Some(mesh) = scene.meshes.get_mut(mesh) else { continue };
         // The longest control edge on screen at the shading moment (an edge behind
@@ -202,6 +207,12 @@ pub(crate) fn refine(
                 "{}: refined to {levels} levels only, the most that stays within {MAX_REFINED_FACES} faces",
                 mesh.path
             ));
+        }
+        let key = (Arc::as_ptr(&mesh.points) as usize, levels);
+        if let Some(r) = shared.get(&key) {
+            (mesh.points, mesh.normals, mesh.triangles, mesh.inputs) =
+                (r.0.clone(), Some(r.1.clone()), r.2.clone(), r.3.clone());
+            continue;
         }
         let surface = match Surface::new(&cage, &options, levels) {
             Ok(s) => s,
@@ -244,6 +255,7 @@ pub(crate) fn refine(
             mesh.normals = Some(normals.into());
             mesh.points = refined.into();
             mesh.triangles = surface.triangles().to_vec().into();
+            shared.insert(key, refined_of(mesh));
             continue;
         }
         // Primvars: per-point values refined as the points are, per-face values kept
@@ -279,7 +291,7 @@ pub(crate) fn refine(
                 (refined.gather(origin).ok_or_else(missing)?, normals.gather(origin).ok_or_else(missing)?)
             }
         };
-        let inputs: Vec<VertexInput> = carried
+        let mut inputs: Vec<VertexInput> = carried
             .into_iter()
             .zip(split.values)
             .map(|((input, primvar), values)| VertexInput { input, values, primvar: primvar.name })
@@ -287,9 +299,20 @@ pub(crate) fn refine(
         mesh.normals = Some(normals.into());
         mesh.points = points.into();
         mesh.triangles = split.triangles.into();
+        // Fully opaque everywhere: no transparency to decide.
+        inputs.retain(|i| i.input != Input::Opacity || i.values.iter().any(|o| o.x < 1.0));
         mesh.inputs = inputs.into();
+        shared.insert(key, refined_of(mesh));
     }
     Ok(())
+}
+
+/// A refined mesh's shared geometry: points, normals, triangles, per-vertex inputs.
+type Refined = (Arc<PointSamples>, Arc<PointSamples>, Arc<Vec<[u32; 3]>>, Arc<Vec<VertexInput>>);
+
+fn refined_of(mesh: &streak_scene::Mesh) -> Refined {
+    let normals = mesh.normals.clone().unwrap_or_else(|| Arc::new(PointSamples::fixed(Vec::new())));
+    (mesh.points.clone(), normals, mesh.triangles.clone(), mesh.inputs.clone())
 }
 
 /// The cage face each of `surface`'s triangles is refined from: every level cuts

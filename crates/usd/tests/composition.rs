@@ -37,7 +37,8 @@ fn mesh<'a>(scene: &'a streak_scene::Scene, path: &str) -> &'a streak_scene::Mes
     scene.meshes.iter().find(|m| m.path == path).unwrap_or_else(|| panic!("no mesh {path}"))
 }
 
-const TRIANGLE: &str = r#"point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]
+const TRIANGLE: &str = r#"uniform token subdivisionScheme = "none"
+        point3f[] points = [(0, 0, 0), (1, 0, 0), (0, 1, 0)]
         int[] faceVertexCounts = [3]
         int[] faceVertexIndices = [0, 1, 2]"#;
 
@@ -60,6 +61,7 @@ def Mesh "Moving" {{
         "points.usda",
         r#"#usda 1.0
 def Mesh "Morphing" {
+    uniform token subdivisionScheme = "none"
     point3f[] points.timeSamples = { 0: [(0, 0, 0), (1, 0, 0), (0, 1, 0)], 4: [(0, 0, 0), (1, 0, 0), (0, 5, 0)] }
     int[] faceVertexCounts = [3]
     int[] faceVertexIndices = [0, 1, 2]

@@ -76,7 +76,7 @@ fn catmull_clark_meshes_render_their_limit_surface() {
     let dir = TempDir::new("cube");
     let file = dir.stage("cube.usda", &cube(""));
     let Loaded { scene, report } = open(&file, &with(3, [640, 480]));
-    assert!(report.warnings.is_empty(), "{:?}", report.warnings);
+    assert!(report.warnings.iter().all(|w| w.contains("headlight")), "only the default light: {:?}", report.warnings);
     let mesh = &scene.meshes[0];
     // The cube spans about 120 px at 640x480: 3 levels (the cap) of 6 * 4^3 quads.
     assert_eq!(mesh.triangles.len(), 6 * 64 * 2);
