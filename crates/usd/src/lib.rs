@@ -56,8 +56,10 @@
 //!   ribbons oriented by them; else facing the camera), evaluated with their basis
 //!   ([`streak_scene::Curves::to_ribbons`]) and tessellated so that cubic pieces are
 //!   [`LoadOptions::curve_segment_pixels`] (1) long on screen, as the camera sees
-//!   them at the shading moment (the chosen camera, or the one the renderer will
-//!   frame the scene with) in the image of [`Dicing::resolution`]. Curves
+//!   them at the middle of the shutter (the default shading moment, whatever
+//!   [`Dicing::shade_time`] says, so that visibility does not depend on it; the
+//!   chosen camera, or the one the renderer will frame the scene with) in the image
+//!   of [`Dicing::resolution`]. Curves
 //!   shade as hair (Kajiya-Kay, from the ribbon vertices' curve tangents).
 //! - **Transforms**: every `xformOpOrder` op of the prim and its ancestors
 //!   (translate, scale, their X/Y/Z forms, rotateX/Y/Z, the six rotateXYZ orders,

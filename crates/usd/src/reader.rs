@@ -304,8 +304,8 @@ impl Reader<'_> {
         let mesh_count = scene.meshes.len();
         let curve_segments: usize = curves.iter().map(Curves::segment_count).sum();
 
-        // Ribbons are shaped as the camera sees them at the shading moment
-        // (`Dicing::shade_time`): the stage's camera, else the one the renderer
+        // Ribbons are shaped as the camera sees them at the middle of the shutter:
+        // the stage's camera, else the one the renderer
         // will frame the scene with (computed here from meshes and curve points
         // alike), through the image's projection.
         if !curves.is_empty() {
@@ -331,8 +331,10 @@ impl Reader<'_> {
                     camera
                 }
             };
-            let shade_time = options.dicing.shade_time.clamp(0.0, 1.0);
-            let time = if motion_blur { camera.shutter_time(self.frame, shade_time) } else { self.frame };
+            // The middle of the shutter (the default shading moment) whatever
+            // `shade_time` says: ribbons are geometry, and visibility must not
+            // depend on when undersampled shading happens.
+            let time = if motion_blur { camera.shutter_time(self.frame, 0.5) } else { self.frame };
             let [width, height] =
                 options.dicing.resolution.or(scene.resolution).unwrap_or(defaults::render_settings::RESOLUTION);
             let view = RibbonView {
