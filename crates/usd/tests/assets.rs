@@ -167,7 +167,14 @@ fn every_usd_wg_file_renders_lit_in_its_colours() {
     assert!(files.len() >= 14, "{files:?}");
     for file in &files {
         let name = file.display().to_string();
-        let Loaded { scene, report } = open(file, &LoadOptions::default());
+        // Subdivision surfaces and curves are diced for the image they render into.
+        let at = |res: [u32; 2]| LoadOptions {
+            // Two levels at most: colours and light, not the limit surface, are tested
+            // here (and the whole suite stays fast).
+            dicing: streak_usd::Dicing { resolution: Some(res), max_level: 2, ..streak_usd::Dicing::default() },
+            ..LoadOptions::default()
+        };
+        let Loaded { mut scene, report } = open(file, &at([160, 120]));
         if report.meshes == 0 && report.curves == 0 {
             eprintln!("notice: {name} has no gprims to draw (a layer of {} materials)", report.materials.len());
             assert!(scene.meshes.is_empty());
@@ -180,6 +187,7 @@ fn every_usd_wg_file_renders_lit_in_its_colours() {
         if covered(&film) < 16 {
             // A small object far away (the animated cube at its own camera): closer up.
             (w, h) = (640, 480);
+            scene = open(file, &at([w, h])).scene;
             film = render_film(&scene, w, h);
         }
         let pixels: Vec<Vec3> =
@@ -241,8 +249,12 @@ fn usda_and_usdc_of_one_scene_render_identically() {
     let crate_file = dir.join("teapot.usdc");
     stage.root_layer().export(crate_file.to_str().expect("UTF-8 path")).expect("openusd writes usdc");
     assert_eq!(&std::fs::read(&crate_file).expect("written")[..8], b"PXR-USDC");
-    let text = open(&file, &LoadOptions::default());
-    let binary = open(&crate_file, &LoadOptions::default());
+    let options = LoadOptions {
+        dicing: streak_usd::Dicing { max_level: 2, ..streak_usd::Dicing::default() },
+        ..LoadOptions::default()
+    };
+    let text = open(&file, &options);
+    let binary = open(&crate_file, &options);
     std::fs::remove_dir_all(&dir).ok();
     assert_eq!(text.report.triangles, binary.report.triangles);
     let (a, b) = (render_film(&text.scene, 96, 72), render_film(&binary.scene, 96, 72));
