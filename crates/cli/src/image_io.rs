@@ -203,6 +203,11 @@ fn write_png_rgb(path: &Path, width: u32, height: u32, rgb: &[[f32; 3]]) -> std:
     })
 }
 
+/// 8-bit sRGB of linear RGB, as [`write_png`] writes it.
+pub fn srgb_bytes(rgb: &[[f32; 3]]) -> Vec<u8> {
+    rgb.iter().flat_map(|p| p.map(srgb_byte)).collect()
+}
+
 fn srgb_byte(linear: f32) -> u8 {
     let c = if linear.is_finite() { linear.clamp(0.0, 1.0) } else { 0.0 };
     let s = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
