@@ -23,8 +23,10 @@
 //! there fails the check.
 //!
 //! `cargo xtask report` is the project's performance report (see [`report`]): it runs
-//! the release `streak` binary over a fixed set of configurations and writes
-//! `target/report/report.md` and `report.json`.
+//! the release `streak` binary over a fixed set of configurations and writes, into
+//! `--out DIR` (default `target/report/`), `DIR/report.md`, `DIR/report.json`,
+//! `DIR/images/` (previews side by side, difference images, FLIP maps, plots) and
+//! `DIR/runs/` (every run's EXR and stats).
 //!
 //! `cargo xtask report --baseline REV` (see [`baseline`]) instead builds the `streak` of
 //! git revision REV from the repository's history into `target/baseline/<rev>/` (once),
@@ -42,6 +44,7 @@
 //! ```
 
 mod baseline;
+mod figures;
 mod report;
 
 use clap::{Parser, Subcommand};
@@ -92,7 +95,8 @@ enum Task {
         #[arg(long)]
         check: bool,
     },
-    /// Performance report: runs the release `streak` binary, writes target/report/report.{md,json}.
+    /// Performance report: runs the release `streak` binary, writes DIR/report.{md,json} and DIR/images/
+    /// (DIR: --out, default target/report).
     Report(report::ReportArgs),
 }
 

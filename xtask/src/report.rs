@@ -12,13 +12,19 @@
 //! - The thread count is passed explicitly (`--threads`, all cores by default).
 //! - Every command line, every repeat's seconds and every count go into `report.json`.
 //!
-//! Sections: undersampling speedup and quality, linearized vs exact vertex paths,
-//! motion-bounds culling, sample tests, memory, where the time goes (the renderer's
-//! per-phase thread seconds, `seconds.geometry` / `shading` / `rays` / `filter`, when
-//! the binary reports them). Output: `DIR/report.md`,
-//! `DIR/report.json` (default `target/report`), the Markdown also on stdout; the
-//! images and stats of every run stay in `DIR/runs/`.
+//! Sections: undersampling speedup and quality on the logo, the built-in fur ball and
+//! the fur fixture (with pictures: no motion blur, regular and undersampled at every
+//! level and at auto side by side, difference images and FLIP maps against regular,
+//! plots of time and error against the level and of shading samples), linearized vs
+//! exact vertex paths, motion-bounds culling, sample tests, memory, where the time
+//! goes (the renderer's per-phase thread seconds, `seconds.geometry` / `shading` /
+//! `rays` / `filter`, when the binary reports them), and the speedup against spp.
+//!
+//! Output, in `--out DIR` (default `target/report`): `DIR/report.md` (also on
+//! stdout), `DIR/report.json`, `DIR/images/` (the pictures and plots report.md shows)
+//! and `DIR/runs/` (the EXR and stats of every run).
 
+use crate::figures;
 use clap::Args;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -255,6 +261,12 @@ pub(crate) struct Difference {
     pub(crate) mse: f64,
     pub(crate) mean_abs_error: f64,
     pub(crate) max_abs_error: f64,
+    /// Mean FLIP (`--metric flip`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) flip: Option<f64>,
+    /// Mean SSIM (`--metric ssim`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) ssim: Option<f64>,
 }
 
 /// One configuration rendered `repeat` times by a child `streak render`.
@@ -429,8 +441,18 @@ impl Runner {
 
     /// `streak compare a b --json`.
     pub(crate) fn compare(&self, a: &Run, b: &Run) -> Result<Difference, String> {
-        let command =
-            ["compare".to_owned(), a.image.display().to_string(), b.image.display().to_string(), "--json".to_owned()];
+        self.compare_with(a, b, &[])
+    }
+
+    /// `streak compare a b --json` with more arguments (`--metric`, `--diff`, ...).
+    pub(crate) fn compare_with(&self, a: &Run, b: &Run, more: &[String]) -> Result<Difference, String> {
+        let mut command = vec![
+            "compare".to_owned(),
+            a.image.display().to_string(),
+            b.image.display().to_string(),
+            "--json".to_owned(),
+        ];
+        command.extend(more.iter().cloned());
         let stdout = self.streak_output(&command)?;
         serde_json::from_str(&stdout).map_err(|e| format!("cannot parse `streak {}` output: {e}", command.join(" ")))
     }
@@ -514,6 +536,7 @@ struct Sections {
     sample_tests: serde_json::Value,
     memory: serde_json::Value,
     time: serde_json::Value,
+    speedup_vs_spp: serde_json::Value,
 }
 
 pub fn report(args: &ReportArgs) -> Result<(), String> {
@@ -525,32 +548,43 @@ pub fn report(args: &ReportArgs) -> Result<(), String> {
     let settings = Settings::new(args, threads);
     let out = args.out.clone().unwrap_or_else(|| root.join("target").join("report"));
     let dir = out.join("runs");
-    crate::remove_dir(&dir)?;
-    std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let images = out.join("images");
+    for d in [&dir, &images] {
+        crate::remove_dir(d)?;
+        std::fs::create_dir_all(d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
+    }
 
     let streak = build_streak(&root, &out)?;
     let scenes = scenes(&root, settings.large)?;
     let mut environment = Environment::collect(&root, &streak, threads);
     let mut runner = Runner { streak, root: root.clone(), dir, threads, runs: Vec::new() };
 
-    eprintln!("1/6 undersampling speedup");
-    let (speedup_section, speedups) = undersampling(&mut runner, &settings, &scenes)?;
-    eprintln!("2/6 geometry");
+    eprintln!("1/7 undersampling speedup");
+    let (speedup_section, speedups) = undersampling(&mut runner, &settings, &scenes, &images)?;
+    eprintln!("2/7 geometry");
     let (geometry_section, geometries) = geometry(&mut runner, &settings, &scenes)?;
-    eprintln!("3/6 culling");
+    eprintln!("3/7 culling");
     let culling_section = culling(&speedups, &geometries)?;
-    eprintln!("4/6 sample tests");
+    eprintln!("4/7 sample tests");
     let sample_section = sample_tests(&settings, &speedups)?;
-    eprintln!("5/6 memory");
+    eprintln!("5/7 memory");
     let memory_section = memory(&mut runner, &settings, &scenes, &speedups)?;
-    eprintln!("6/6 where the time goes");
+    eprintln!("6/7 where the time goes");
     let time_section = time_section(&settings, &speedups)?;
+    eprintln!("7/7 speedup against spp");
+    let spp_section = spp_section(&mut runner, &settings, &speedups, &images)?;
     environment.load_average_end = load_average();
 
     let mut markdown = header(&settings, &environment);
-    for section in
-        [&speedup_section, &geometry_section, &culling_section, &sample_section, &memory_section, &time_section]
-    {
+    for section in [
+        &speedup_section,
+        &geometry_section,
+        &culling_section,
+        &sample_section,
+        &memory_section,
+        &time_section,
+        &spp_section,
+    ] {
         markdown.push('\n');
         markdown.push_str(&section.markdown);
     }
@@ -566,6 +600,7 @@ pub fn report(args: &ReportArgs) -> Result<(), String> {
             sample_tests: sample_section.json,
             memory: memory_section.json,
             time: time_section.json,
+            speedup_vs_spp: spp_section.json,
         },
         runs: &runner.runs,
     };
@@ -598,8 +633,15 @@ fn scenes(root: &Path, large: bool) -> Result<Vec<Scene>, String> {
     if !fur.exists() {
         return Err(format!("{} is missing (it is committed; run `cargo xtask fixtures`)", fur.display()));
     }
-    let mut scenes =
-        vec![Scene::builtin(), Scene { label: "fixtures/fur.usdc".to_owned(), key: "fur".to_owned(), path: Some(fur) }];
+    let logo = root.join("fixtures").join("logo.usda");
+    if !logo.exists() {
+        return Err(format!("{} is missing (it is committed; run `cargo xtask fixtures`)", logo.display()));
+    }
+    let mut scenes = vec![
+        Scene { label: "fixtures/logo.usda".to_owned(), key: "logo".to_owned(), path: Some(logo) },
+        Scene::builtin(),
+        Scene { label: "fixtures/fur.usdc".to_owned(), key: "fur".to_owned(), path: Some(fur) },
+    ];
     if large {
         let path = crate::on_demand_fixture(root, "fur_large")?;
         scenes.push(Scene {
@@ -687,7 +729,22 @@ fn header(settings: &Settings, env: &Environment) -> String {
          renders share their visibility samples, so their difference is shading alone. Every command line and every \
          repeat's numbers are in `report.json`; images and stats in `runs/`. The binary is built once and a private \
          copy of it runs, so a concurrent build cannot change it halfway. Timings on a shared machine are noisy: \
-         compare the median with the minimum, and the load averages above.\n",
+         compare the median with the minimum, and the load averages above.\n\n\
+         **Pictures.** Section 1's renders also write their sRGB previews (`streak render --png`) into `images/`, \
+         shown side by side; `streak compare --metric psnr,flip,ssim --diff D.png --diff F.png --diff-scale \
+         {DIFF_SCALE}` writes each undersampled image's difference from the regular one and its FLIP map. Plots are \
+         SVG, drawn with `plotters`.\n\n\
+         **Why FLIP for the perceptual error map.** FLIP (NVIDIA's, through the `nv-flip` crate; LDR, on the sRGB \
+         previews, at 67 pixels per degree) was made for exactly this question, how different a rendered image \
+         looks from a reference when a viewer flips between the two: it models colour (in a perceptually uniform \
+         space, not luma alone), edges and points, and gives every pixel an error in [0, 1] whose map shows where \
+         undersampling's error is and how visible it is. SSIM (`image-compare`) measures structure on luma only, and \
+         that crate computes it over 8x8 windows that do not overlap, so its map is blocks of 8 pixels, too coarse \
+         for hair-sized features; its mean is in the tables as a second opinion, not a map. PSNR stays the headline \
+         number, FLIP says whether its decibels are visible.\n\n\
+         **Layout.** `--out DIR` (default `target/report`): `DIR/report.md` (this file), `DIR/report.json` (every \
+         number, command line and picture path), `DIR/images/` (previews, thumbnails, error maps, colour bars, \
+         plots), `DIR/runs/` (each run's EXR and stats JSON) and the private copy of the `streak` binary.\n",
         command = settings.command(),
         date = env.date.clone().unwrap_or_else(unknown),
         commit = env.git_commit.clone().unwrap_or_else(unknown),
@@ -708,13 +765,28 @@ struct Undersampling {
     regular: Run,
     /// Undersampled at each of [`LEVELS`].
     levels: Vec<Run>,
+    /// Undersampled at `--level auto`.
+    auto: Run,
+    /// Section 1's numbers, for the plots.
+    figures: figures::SceneLevels,
 }
 
 impl Undersampling {
     fn default_level(&self) -> Option<&Run> {
-        LEVELS.iter().position(|&l| l == DEFAULT_LEVEL).and_then(|i| self.levels.get(i))
+        self.level(DEFAULT_LEVEL)
+    }
+
+    fn level(&self, level: u8) -> Option<&Run> {
+        LEVELS.iter().position(|&l| l == level).and_then(|i| self.levels.get(i))
     }
 }
+
+/// The absolute difference (linear RGB clamped to [0, 1], largest channel) shown at
+/// full colour in the report's difference images.
+const DIFF_SCALE: f64 = 0.25;
+
+/// The metrics of section 1's comparisons against regular shading.
+const METRICS: &str = "psnr,flip,ssim";
 
 #[derive(Debug, Serialize)]
 struct SpeedupRow {
@@ -728,47 +800,128 @@ struct SpeedupRow {
     shading_samples: u64,
     /// Regular render seconds / this render's seconds (minimums).
     speedup: f64,
-    /// This image against the regular one at the same spp (`None` for the regular row).
+    /// This image against the regular one at the same spp (`None` for the regular and
+    /// no-motion rows).
     vs_regular: Option<Difference>,
-    /// This image against regular shading at 4x spp.
-    vs_reference: Difference,
+    /// This image against regular shading at 4x spp (`None` for the no-motion row).
+    vs_reference: Option<Difference>,
+    /// The sRGB preview, relative to the report's folder.
+    image: String,
+    /// `|this - regular|` in false colour (viridis, 0 to [`DIFF_SCALE`]) and FLIP's
+    /// error map against regular (magma, 0 to 1), when compared with regular.
+    difference_image: Option<String>,
+    flip_image: Option<String>,
 }
 
-/// Section 1: regular vs undersampled at each level, with quality against regular and
-/// against a 4x spp regular reference.
+/// A picture of the report: `images/FILE`, behind a thumbnail of it when it is wider
+/// than [`figures::THUMB_WIDTH`].
+fn picture(images: &Path, file: &str, alt: &str) -> Result<String, String> {
+    let thumb = file.strip_suffix(".png").map_or_else(|| format!("{file}.thumb.png"), |f| format!("{f}.thumb.png"));
+    if figures::thumbnail(&images.join(file), &images.join(&thumb))? {
+        Ok(format!("[![{alt}](images/{thumb})](images/{file})"))
+    } else {
+        Ok(format!("![{alt}](images/{file})"))
+    }
+}
+
+/// Section 1: no motion blur, regular, and undersampled at each level and at auto,
+/// with quality against regular and against a 4x spp regular reference, their
+/// pictures side by side, error maps and plots.
 fn undersampling(
     runner: &mut Runner,
     settings: &Settings,
     scenes: &[Scene],
+    images: &Path,
 ) -> Result<(Section, Vec<Undersampling>), String> {
     let mut markdown = format!(
         "## 1. Undersampling speedup\n\n\
          {res}, {spp} spp (as many time slices), undersampled shading at the centre of the shutter \
-         (`--shade-time center`). *Speedup* = regular render seconds / undersampled render seconds. \
-         *vs regular*: the undersampled image against the regular one (equal visibility, so shading error alone). \
+         (`--shade-time center`). *Speedup* = regular render seconds / this render's seconds. \
+         *No motion blur* is regular shading with `--no-motion`, the still frame. \
+         *vs regular*: the undersampled image against the regular one (equal visibility, so shading error alone); \
+         FLIP (mean, 0 = identical) and SSIM (mean, 1 = identical) on the sRGB previews. \
          *vs reference*: against regular shading at {reference} spp as ground truth (run once); the regular row's \
          value is the sampling noise at {spp} spp, and an undersampled image whose PSNR vs reference is close to it \
-         is of equal quality.\n",
+         is of equal quality.\n\n\
+         Under each scene's table its pictures side by side (click a thumbnail for the full image), each headed by \
+         its render time and speedup; below each undersampled one, its difference from the regular image \
+         (|undersampled - regular| per pixel, the largest channel of linear RGB clamped to [0, 1]) on the scale \
+         0 ![viridis](images/viridis.png) {DIFF_SCALE} and up (larger differences saturate), and FLIP's error map \
+         against the regular image on 0 ![magma](images/magma.png) 1.\n",
         res = res(settings.res),
         spp = settings.spp,
         reference = settings.reference_spp,
     );
+    figures::colour_bar(&images.join("viridis.png"), figures::ColourMap::Viridis)?;
+    figures::colour_bar(&images.join("magma.png"), figures::ColourMap::Magma)?;
     let mut rows = Vec::new();
     let mut results = Vec::new();
     for scene in scenes {
         let base = render_args(settings.res, settings.spp);
-        let regular = runner.render("regular", scene, &with(&base, &["--shading", "regular"]), settings.repeat)?;
-        let reference_args = with(&render_args(settings.res, settings.reference_spp), &["--shading", "regular"]);
-        let reference = runner.render("reference", scene, &reference_args, 1)?;
+        // Renders `name` with `args`, its preview in images/.
+        let mut render = |name: &str, args: &[&str]| {
+            let png = images.join(format!("{}-{name}.png", scene.key));
+            let mut all = with(&base, args);
+            all.extend(["--png".to_owned(), png.display().to_string()]);
+            runner.render(name, scene, &all, settings.repeat)
+        };
+        let regular = render("regular", &["--shading", "regular"])?;
+        let still = render("still", &["--shading", "regular", "--no-motion"])?;
         let mut levels = Vec::new();
         for level in LEVELS {
-            let args =
-                with(&base, &["--shading", "undersampled", "--level", &level.to_string(), "--shade-time", "center"]);
-            levels.push(runner.render(&format!("undersampled-l{level}"), scene, &args, settings.repeat)?);
+            let args = ["--shading", "undersampled", "--level", &level.to_string(), "--shade-time", "center"];
+            levels.push(render(&format!("undersampled-l{level}"), &args)?);
         }
         // The default: each triangle's level from a 1-pixel shading rate.
-        let auto_args = with(&base, &["--shading", "undersampled", "--level", "auto", "--shade-time", "center"]);
-        let auto = runner.render("undersampled-auto", scene, &auto_args, settings.repeat)?;
+        let auto =
+            render("undersampled-auto", &["--shading", "undersampled", "--level", "auto", "--shade-time", "center"])?;
+        let reference_args = with(&render_args(settings.res, settings.reference_spp), &["--shading", "regular"]);
+        let reference = runner.render("reference", scene, &reference_args, 1)?;
+
+        let flip = ["--metric".to_owned(), "psnr,flip".to_owned()];
+        let file = |run: &Run, suffix: &str| format!("{}{suffix}.png", run.name);
+        let row = |runner: &Runner, run: &Run, shading: &str, level: Option<u8>| -> Result<SpeedupRow, String> {
+            let vs_regular = if run.stats.shading == "undersampled" {
+                let (diff, flip_map) = (file(run, "-diff"), file(run, "-flip"));
+                let args = [
+                    "--metric",
+                    METRICS,
+                    "--diff",
+                    &images.join(&diff).display().to_string(),
+                    "--diff",
+                    &images.join(&flip_map).display().to_string(),
+                    "--diff-scale",
+                    &DIFF_SCALE.to_string(),
+                ]
+                .map(str::to_owned);
+                Some((runner.compare_with(run, &regular, &args)?, diff, flip_map))
+            } else {
+                None
+            };
+            let moving = !run.command.iter().any(|a| a == "--no-motion");
+            Ok(SpeedupRow {
+                scene: scene.label.clone(),
+                shading: shading.to_owned(),
+                level,
+                shading_points_per_triangle: level.map(shading_points),
+                render_seconds_min: run.render(),
+                render_seconds_median: run.render_median(),
+                total_seconds_min: run.total(),
+                shading_samples: run.stats.shading_samples,
+                speedup: regular.render() / run.render(),
+                vs_regular: vs_regular.as_ref().map(|(d, _, _)| *d),
+                vs_reference: if moving { Some(runner.compare_with(run, &reference, &flip)?) } else { None },
+                image: format!("images/{}", file(run, "")),
+                difference_image: vs_regular.as_ref().map(|(_, d, _)| format!("images/{d}")),
+                flip_image: vs_regular.as_ref().map(|(_, _, f)| format!("images/{f}")),
+            })
+        };
+        let mut scene_rows =
+            vec![row(runner, &regular, "regular", None)?, row(runner, &still, "regular, no motion blur", None)?];
+        for (level, run) in LEVELS.iter().zip(&levels) {
+            scene_rows.push(row(runner, run, "undersampled", Some(*level))?);
+        }
+        scene_rows.push(row(runner, &auto, "undersampled, auto (1 px rate)", None)?);
 
         let mut table = Table::new(&[
             "shading",
@@ -779,81 +932,192 @@ fn undersampling(
             "shading samples",
             "speedup",
             "PSNR vs regular",
-            "mean abs error vs regular",
+            "FLIP vs regular",
+            "SSIM vs regular",
             "PSNR vs reference",
+            "FLIP vs reference",
         ]);
-        let regular_row = SpeedupRow {
-            scene: scene.label.clone(),
-            shading: "regular".to_owned(),
-            level: None,
-            shading_points_per_triangle: None,
-            render_seconds_min: regular.render(),
-            render_seconds_median: regular.render_median(),
-            total_seconds_min: regular.total(),
-            shading_samples: regular.stats.shading_samples,
-            speedup: 1.0,
-            vs_regular: None,
-            vs_reference: runner.compare(&regular, &reference)?,
-        };
-        let mut scene_rows = vec![regular_row];
-        for (level, run) in LEVELS.iter().zip(&levels) {
-            scene_rows.push(SpeedupRow {
-                scene: scene.label.clone(),
-                shading: "undersampled".to_owned(),
-                level: Some(*level),
-                shading_points_per_triangle: Some(shading_points(*level)),
-                render_seconds_min: run.render(),
-                render_seconds_median: run.render_median(),
-                total_seconds_min: run.total(),
-                shading_samples: run.stats.shading_samples,
-                speedup: regular.render() / run.render(),
-                vs_regular: Some(runner.compare(run, &regular)?),
-                vs_reference: runner.compare(run, &reference)?,
-            });
-        }
-        scene_rows.push(SpeedupRow {
-            scene: scene.label.clone(),
-            shading: "undersampled, auto (1 px rate)".to_owned(),
-            level: None,
-            shading_points_per_triangle: None,
-            render_seconds_min: auto.render(),
-            render_seconds_median: auto.render_median(),
-            total_seconds_min: auto.total(),
-            shading_samples: auto.stats.shading_samples,
-            speedup: regular.render() / auto.render(),
-            vs_regular: Some(runner.compare(&auto, &regular)?),
-            vs_reference: runner.compare(&auto, &reference)?,
-        });
+        let dash = || "-".to_owned();
+        let metric = |x: Option<f64>| x.map_or_else(dash, |x| format!("{x:.4}"));
         for row in &scene_rows {
             table.row(vec![
                 row.shading.clone(),
                 match (row.level, row.shading_points_per_triangle) {
                     (Some(l), Some(p)) => format!("{l} ({p})"),
                     _ if row.shading.contains("auto") => "auto".to_owned(),
-                    _ => "-".to_owned(),
+                    _ => dash(),
                 },
                 seconds(row.render_seconds_min),
                 seconds(row.render_seconds_median),
                 seconds(row.total_seconds_min),
                 count(row.shading_samples),
                 format!("{:.2}x", row.speedup),
-                row.vs_regular.map_or_else(|| "-".to_owned(), |d| psnr(d.psnr_db)),
-                row.vs_regular.map_or_else(|| "-".to_owned(), |d| format!("{:.5}", d.mean_abs_error)),
-                psnr(row.vs_reference.psnr_db),
+                row.vs_regular.map_or_else(dash, |d| psnr(d.psnr_db)),
+                metric(row.vs_regular.and_then(|d| d.flip)),
+                metric(row.vs_regular.and_then(|d| d.ssim)),
+                row.vs_reference.map_or_else(dash, |d| psnr(d.psnr_db)),
+                metric(row.vs_reference.and_then(|d| d.flip)),
             ]);
         }
+
+        // The pictures: no motion blur, regular, auto, then the fixed levels.
+        let mut order: Vec<&SpeedupRow> = vec![&scene_rows[1], &scene_rows[0]];
+        order.extend(scene_rows.last());
+        order.extend(&scene_rows[2..scene_rows.len() - 1]);
+        let name = |r: &SpeedupRow| match (r.level, r.shading.as_str()) {
+            (Some(l), _) => format!("undersampled, level {l}"),
+            (None, s) if s.contains("auto") => "undersampled, auto".to_owned(),
+            (None, s) if s.contains("no motion") => "no motion blur".to_owned(),
+            (None, s) => s.to_owned(),
+        };
+        let headers: Vec<String> = order
+            .iter()
+            .map(|r| format!("{}<br>{} s, {:.2}x", name(r), seconds(r.render_seconds_min), r.speedup))
+            .collect();
+        let mut pictures = format!("| {} |\n|{}\n", headers.join(" | "), "---|".repeat(order.len()));
+        let cell = |path: Option<&String>, alt: &str| -> Result<String, String> {
+            path.and_then(|p| p.strip_prefix("images/")).map_or_else(|| Ok(String::new()), |f| picture(images, f, alt))
+        };
+        let mut line = |f: &dyn Fn(&SpeedupRow) -> Result<String, String>| -> Result<(), String> {
+            let cells = order.iter().map(|r| f(r)).collect::<Result<Vec<_>, _>>()?;
+            pictures.push_str(&format!("| {} |\n", cells.join(" | ")));
+            Ok(())
+        };
+        line(&|r| cell(Some(&r.image), &name(r)))?;
+        line(&|r| cell(r.difference_image.as_ref(), "difference from regular"))?;
+        line(&|r| cell(r.flip_image.as_ref(), "FLIP against regular"))?;
+
+        let point = |r: &SpeedupRow| figures::Point {
+            render_seconds: r.render_seconds_min,
+            psnr_reference: r.vs_reference.and_then(|d| d.psnr_db),
+            flip_regular: r.vs_regular.and_then(|d| d.flip),
+            shading_samples: r.shading_samples,
+        };
+        let scene_figures = figures::SceneLevels {
+            label: scene.label.clone(),
+            levels: LEVELS.iter().zip(&scene_rows[2..scene_rows.len() - 1]).map(|(l, r)| (*l, point(r))).collect(),
+            auto: scene_rows.last().map(point).unwrap_or_default(),
+            regular: point(&scene_rows[0]),
+            still: point(&scene_rows[1]),
+        };
+        let plot = format!("{}-levels.svg", scene.key);
+        figures::levels_plot(&images.join(&plot), &scene_figures)?;
+
         markdown.push_str(&format!(
-            "\n### {}\n\n{} triangles; the reference ({} spp, regular) rendered in {} s.\n\n{}",
+            "\n### {}\n\n{} triangles; the reference ({} spp, regular) rendered in {} s.\n\n{}\n{}\n\
+             ![{} against the level](images/{plot})\n",
             scene.label,
             count(regular.stats.triangles),
             settings.reference_spp,
             seconds(reference.render()),
-            table.markdown()
+            table.markdown(),
+            pictures,
+            scene.label,
         ));
         rows.extend(scene_rows);
-        results.push(Undersampling { scene: scene.clone(), regular, levels });
+        results.push(Undersampling { scene: scene.clone(), regular, levels, auto, figures: scene_figures });
     }
+    let plot = "shading-samples.svg";
+    let all: Vec<figures::SceneLevels> = results.iter().map(|u| u.figures.clone()).collect();
+    figures::shading_samples_plot(&images.join(plot), &all)?;
+    markdown.push_str(&format!(
+        "\n### Shading samples per level\n\nShader evaluations per frame (log scale) of every scene at each \
+         level; dashed: regular shading's, one per visible sample; a cross: `--level auto`'s.\n\n\
+         ![shading samples against the level](images/{plot})\n"
+    ));
     Ok((section(markdown, &rows)?, results))
+}
+
+#[derive(Debug, Serialize)]
+struct SppRow {
+    scene: String,
+    spp: u32,
+    regular_seconds_min: f64,
+    auto_seconds_min: f64,
+    /// Regular seconds / auto seconds.
+    auto_speedup: f64,
+    level_seconds_min: f64,
+    level: u8,
+    /// Regular seconds / fixed-level seconds.
+    level_speedup: f64,
+}
+
+/// The fixed level of section 7 beside auto.
+const SPP_LEVEL: u8 = 1;
+
+/// Section 7: the speedup of undersampling (auto and level [`SPP_LEVEL`]) against
+/// samples per pixel, reusing section 1's runs at its spp.
+fn spp_section(
+    runner: &mut Runner,
+    settings: &Settings,
+    speedups: &[Undersampling],
+    images: &Path,
+) -> Result<Section, String> {
+    let spps: [u32; 3] = if settings.quick { [1, 4, 16] } else { [4, 16, 64] };
+    let mut table = Table::new(&["scene", "spp", "regular s", "auto s", "auto speedup", "level s", "level speedup"]);
+    let mut rows = Vec::new();
+    let mut lines = Vec::new();
+    for u in speedups {
+        let (mut auto_line, mut level_line) = (Vec::new(), Vec::new());
+        for spp in spps {
+            let (regular, auto, level) = if spp == settings.spp {
+                let level = u.level(SPP_LEVEL).ok_or("section 1 has no level-1 run")?;
+                (u.regular.render(), u.auto.render(), level.render())
+            } else {
+                let base = render_args(settings.res, spp);
+                let mut run = |name: &str, args: &[&str]| -> Result<f64, String> {
+                    Ok(runner
+                        .render(&format!("spp{spp}-{name}"), &u.scene, &with(&base, args), settings.repeat)?
+                        .render())
+                };
+                let regular = run("regular", &["--shading", "regular"])?;
+                let auto = run("auto", &["--shading", "undersampled", "--level", "auto", "--shade-time", "center"])?;
+                let fixed = ["--shading", "undersampled", "--level", &SPP_LEVEL.to_string(), "--shade-time", "center"];
+                let level = run(&format!("l{SPP_LEVEL}"), &fixed)?;
+                (regular, auto, level)
+            };
+            let row = SppRow {
+                scene: u.scene.label.clone(),
+                spp,
+                regular_seconds_min: regular,
+                auto_seconds_min: auto,
+                auto_speedup: regular / auto,
+                level_seconds_min: level,
+                level: SPP_LEVEL,
+                level_speedup: regular / level,
+            };
+            auto_line.push((spp, row.auto_speedup));
+            level_line.push((spp, row.level_speedup));
+            table.row(vec![
+                row.scene.clone(),
+                spp.to_string(),
+                seconds(regular),
+                seconds(auto),
+                format!("{:.2}x", row.auto_speedup),
+                seconds(level),
+                format!("{:.2}x", row.level_speedup),
+            ]);
+            rows.push(row);
+        }
+        lines.push(figures::SceneSpeedups {
+            label: u.scene.label.clone(),
+            lines: vec![("auto".to_owned(), auto_line), (format!("level {SPP_LEVEL}"), level_line)],
+        });
+    }
+    let plot = "speedup-spp.svg";
+    figures::speedup_plot(&images.join(plot), &lines)?;
+    let markdown = format!(
+        "## 7. Speedup against samples per pixel\n\n\
+         {res}, as many time slices as spp, render seconds (min of {repeat}); undersampled at `--level auto` and \
+         at level {SPP_LEVEL}, shaded at the centre of the shutter; the {spp}-spp rows are section 1's runs. \
+         Regular shading's cost grows with the visible samples, undersampling's with the shading points, so the \
+         speedup grows with spp.\n\n{}\n![speedup against spp](images/{plot})\n",
+        table.markdown(),
+        res = res(settings.res),
+        repeat = settings.repeat,
+        spp = settings.spp,
+    );
+    section(markdown, &rows)
 }
 
 /// Section 2's runs of one scene: one per [`TOLERANCES`], the first exact.

@@ -197,11 +197,8 @@ pub fn compare(
     }
     let mut d = difference(&a.rgb, &b.rgb);
     let (width, height) = (to_u32(a.width)?, to_u32(a.height)?);
-    let previews = if metrics.iter().any(|m| *m != Metric::Psnr) {
-        Some((srgb_bytes(&a.rgb), srgb_bytes(&b.rgb)))
-    } else {
-        None
-    };
+    let previews =
+        if metrics.iter().any(|m| *m != Metric::Psnr) { Some((srgb_bytes(&a.rgb), srgb_bytes(&b.rgb))) } else { None };
     for (i, metric) in metrics.iter().enumerate() {
         let diff = diffs.get(i);
         match (metric, &previews) {

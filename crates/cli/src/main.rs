@@ -9,7 +9,7 @@
 //! streak merge TILE.exr... -o FULL.exr
 //! streak submit slurm SCENE --frames A-B [--tiles N] -o PATTERN [render options] [--partition P]
 //!                     [--time LIMIT] [--streak-bin PATH] [--dry-run] [--wait] [--resume]
-//! streak compare A.exr B.exr [--json]
+//! streak compare A.exr B.exr [--json] [--metric psnr|flip|ssim]... [--diff FILE.png]... [--diff-scale X]
 //! streak info SCENE [--frame F]
 //! ```
 
@@ -39,7 +39,7 @@ enum Command {
     /// Render a shot on a batch scheduler: one task per frame and tile, a merge per frame.
     #[command(subcommand)]
     Submit(submit::Scheduler),
-    /// Compare two EXR images: PSNR, mean and max absolute error of RGB.
+    /// Compare two EXR images: PSNR (and mean, max absolute error), FLIP, SSIM; error maps as PNG.
     Compare(compare::CompareArgs),
     /// Describe a scene: prims, triangles, curves, time samples, camera, lights.
     Info(info::InfoArgs),

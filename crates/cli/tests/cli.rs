@@ -621,8 +621,30 @@ fn compare_reports_sizes_and_identity() {
     assert!(diff["psnr_db"].is_null(), "{diff}");
     assert_eq!(diff["max_abs_error"].as_f64(), Some(0.0));
 
+    // Perceptual metrics and error maps: one map per --metric, in order.
+    assert_success(&render(&dir, Some(&scene), "c.exr", &["--res", "32x32", "--spp", "16"]));
+    let out = streak(
+        &dir.0,
+        ["compare", "a.exr", "c.exr", "--json", "--metric", "psnr,flip", "--metric", "ssim", "--diff", "d.png"],
+    );
+    assert_success(&out);
+    let diff: serde_json::Value = serde_json::from_slice(&out.stdout).expect("compare --json prints JSON");
+    let flip = diff["flip"].as_f64().expect("a FLIP mean");
+    let ssim = diff["ssim"].as_f64().expect("an SSIM mean");
+    assert!(flip > 0.0 && flip < 1.0 && ssim < 1.0, "{diff}");
+    assert!(diff["psnr_db"].as_f64().is_some() && diff["diff_scale"].as_f64().is_some(), "{diff}");
+    assert!(dir.join("d.png").exists());
+    let out = streak(&dir.0, ["compare", "a.exr", "a.exr", "--metric", "flip", "--metric", "ssim"]);
+    assert_success(&out);
+    assert!(text(&out.stdout).contains("FLIP 0.0000, SSIM 1.0000"), "{}", describe(&out));
+    assert_one_line_error(
+        &streak(&dir.0, ["compare", "a.exr", "a.exr", "--diff", "x.png", "--diff", "y.png"]),
+        "--diff",
+    );
+    assert_one_line_error(&streak(&dir.0, ["compare", "a.exr", "a.exr", "--metric", "lpips"]), "lpips");
+
     // Not an EXR, and a missing one.
-    std::fs::write(dir.join("c.exr"), "not an image").expect("write");
-    assert_one_line_error(&streak(&dir.0, ["compare", "a.exr", "c.exr"]), "c.exr");
+    std::fs::write(dir.join("e.exr"), "not an image").expect("write");
+    assert_one_line_error(&streak(&dir.0, ["compare", "a.exr", "e.exr"]), "e.exr");
     assert_one_line_error(&streak(&dir.0, ["compare", "missing.exr", "a.exr"]), "missing.exr");
 }

@@ -355,6 +355,40 @@ fn fur_ball_has_moving_hair() {
 }
 
 #[test]
+fn logo_spins_its_checkered_letter_fast_under_three_lights() {
+    let Loaded { scene, report } = open("logo.usda");
+    assert!(report.warnings.is_empty(), "{:?}", report.warnings);
+    assert_eq!((report.meshes, report.triangles, report.time_samples), (4, 418, 3));
+    assert_eq!(scene.resolution, Some([640, 480]));
+    assert_eq!(report.lights.len(), 3);
+    assert_eq!(
+        report.materials,
+        ["/World/Looks/Orange", "/World/Looks/Cream", "/World/Looks/Side", "/World/Looks/Wall"]
+    );
+    let parts = ["/World/Logo/TilesA", "/World/Logo/TilesB", "/World/Logo/Sides"].map(|p| mesh(&scene, p));
+    // The checker is two meshes with two materials; the sides a third.
+    let materials: Vec<usize> = parts.iter().map(|m| m.material).collect();
+    assert!(materials[0] != materials[1] && materials[1] != materials[2] && materials[0] != materials[2]);
+    let wall = mesh(&scene, "/World/Wall");
+    assert!(!wall.world_from_object.is_animated());
+    // Rotated 15 degrees about X, spun about the letter's Y by 90 degrees per frame:
+    // 45 degrees while the shutter (-0.25..0.25) is open.
+    let tilt = glam::Quat::from_rotation_x(15f32.to_radians());
+    for m in parts {
+        assert!(m.world_from_object.is_animated() && !m.points.is_animated());
+        assert!(m.normals.is_some(), "{}: flat faces need their authored normals", m.path);
+        for i in (0..m.points.len()).step_by(7) {
+            let p = m.points.eval(i, 1.0);
+            for t in [0.75, 1.0, 1.25] {
+                let spin = glam::Quat::from_rotation_y((90.0 * (t - 1.0) as f32).to_radians());
+                assert!(close(world_point(m, i, t), tilt * (spin * p), 1e-4), "{} vertex {i} at {t}", m.path);
+            }
+        }
+    }
+    assert!(scene.validate().is_ok());
+}
+
+#[test]
 fn generated_files_say_so() {
     for name in [
         "triangle.usda",
@@ -364,6 +398,7 @@ fn generated_files_say_so() {
         "velocities.usda",
         "features.usda",
         "z_up.usda",
+        "logo.usda",
         "fur.usdc",
         "bad/garbage.usda",
         "bad/nan_points.usda",
