@@ -67,7 +67,8 @@ pub struct ReportArgs {
     /// Tiny settings for a smoke run (160x120, 4 spp, 1 repeat); skips the 1080p memory section.
     #[arg(long)]
     pub(crate) quick: bool,
-    /// Output folder [default: target/report].
+    /// Output folder: DIR/report.md, DIR/report.json, DIR/images/ (pictures, plots), DIR/runs/
+    /// (EXRs, stats) [default: target/report].
     #[arg(long)]
     pub(crate) out: Option<PathBuf>,
     /// Instead of the full report, run the `streak` of git revision REV (built into
