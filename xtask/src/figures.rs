@@ -145,6 +145,11 @@ fn y_range(values: impl Iterator<Item = f64>, floor: Option<f64>) -> std::ops::R
     lo..hi + pad
 }
 
+/// `range` grown upwards so that the legend, in the top corner, sits above the data.
+fn with_legend_room(range: std::ops::Range<f64>) -> std::ops::Range<f64> {
+    range.start..range.end + 0.6 * (range.end - range.start)
+}
+
 /// One panel: undersampled at the fixed levels as a line, the others as horizontal lines.
 fn level_panel(
     area: &DrawingArea<SVGBackend<'_>, Shift>,
@@ -155,7 +160,7 @@ fn level_panel(
 ) -> Result<(), String> {
     let fail = |e: &dyn std::fmt::Display| format!("{title}: {e}");
     let values = levels.iter().filter_map(|(_, v)| *v).chain(flats.iter().filter_map(|(_, v, _)| *v));
-    let y = y_range(values, floor);
+    let y = with_legend_room(y_range(values, floor));
     let last = levels.iter().map(|(l, _)| f64::from(*l)).fold(0.0, f64::max);
     let mut chart = ChartBuilder::on(area)
         .caption(title, (FONT, 15))
@@ -305,7 +310,7 @@ pub(crate) fn speedup_plot(path: &Path, scenes: &[SceneSpeedups]) -> Result<(), 
     root.fill(&WHITE).map_err(|e| fail(&e))?;
     let all = || scenes.iter().flat_map(|s| s.lines.iter().flat_map(|(_, points)| points.iter()));
     let (lo, hi) = all().fold((u32::MAX, 1), |(lo, hi), &(spp, _)| (lo.min(spp), hi.max(spp)));
-    let y = y_range(all().map(|&(_, s)| s).chain([1.0]), Some(0.0));
+    let y = with_legend_room(y_range(all().map(|&(_, s)| s).chain([1.0]), Some(0.0)));
     let mut chart = ChartBuilder::on(&root)
         .caption("speedup of undersampling against samples per pixel", (FONT, 16))
         .margin(10)
@@ -398,7 +403,9 @@ mod tests {
             let svg = std::fs::read_to_string(dir.join(name)).expect("the plot");
             assert!(svg.starts_with("<svg") && svg.contains("undersampl"), "{name}: {}", &svg[..svg.len().min(200)]);
         }
-        let _ = std::fs::remove_dir_all(&dir);
+        if std::env::var_os("XTASK_KEEP_FIGURES").is_none() {
+            let _ = std::fs::remove_dir_all(&dir);
+        }
     }
 
     #[test]
