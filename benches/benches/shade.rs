@@ -66,6 +66,7 @@ fn bench(c: &mut Criterion) {
                 position: Vec3::new(a.sin(), a.cos(), 0.0),
                 normal: Vec3::new(0.1 * a.cos(), 0.1 * a.sin(), 1.0).normalize(),
                 tangent: None,
+                across: None,
                 to_eye: Vec3::Z,
             }
         })

@@ -85,6 +85,12 @@ pub struct RenderArgs {
     /// Render a stage without lights dark instead of lighting it with a headlight.
     #[arg(long)]
     pub(crate) no_default_light: bool,
+    /// The hair shader: Kajiya-Kay's lobes (the default), or Chiang et al.'s
+    /// energy-conserving BSDF (R, TT, TRT). streak lights hair directly only: without
+    /// the light scattered between fibres, physically based hair renders darker than
+    /// its colour (README, "Hair").
+    #[arg(long, value_enum, default_value_t = HairArg::KajiyaKay)]
+    pub(crate) hair: HairArg,
     /// Seed of every random number.
     #[arg(long, default_value_t = 0)]
     pub(crate) seed: u32,
@@ -132,6 +138,7 @@ impl RenderArgs {
             no_motion,
             no_shadows,
             no_default_light,
+            hair,
             light_samples,
             seed,
             filter,
@@ -183,6 +190,7 @@ impl RenderArgs {
         opt("--light-samples", Some(light_samples.to_string()));
         opt("--seed", Some(seed.to_string()));
         opt("--filter", name(&|| filter.to_possible_value()));
+        opt("--hair", name(&|| hair.to_possible_value()));
         opt("--filter-radius", filter_radius.map(|r| r.to_string()));
         opt("--motion-tolerance", Some(motion_tolerance.to_string()));
         opt("--stats", stats.as_ref().map(path));
@@ -211,6 +219,12 @@ impl RenderArgs {
             shade_time: 0.5,
         }
     }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum HairArg {
+    Chiang,
+    KajiyaKay,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -479,12 +493,23 @@ fn render_fingerprint(scene: &Scene, options: &RenderOptions) -> String {
         Path::new(&scene.source).file_name().map_or_else(|| scene.source.clone(), |n| n.to_string_lossy().into());
     let camera = scene.camera.as_ref().map_or("(framing)", |c| c.path.as_str());
     let options = RenderOptions { threads: None, part: None, ..options.clone() };
-    format!("scene={name} frame={} camera={camera} {options:?}", scene.frame)
+    let hair = if scene.materials.iter().any(|m| m.model == streak_scene::Model::Hair) { " hair=chiang" } else { "" };
+    format!("scene={name} frame={} camera={camera}{hair} {options:?}", scene.frame)
 }
 
-/// `--no-default-light` turns off the headlight of a stage without lights; else,
-/// when `warn`, one line says it is on.
+/// `--hair kajiya-kay` (the default) puts Kajiya-Kay in place of the hair BSDF; `--no-default-light`
+/// turns off the headlight of a stage without lights; else, when `warn`, one line
+/// says it is on.
 fn default_light(args: &RenderArgs, mut scene: Scene, warn: bool) -> Scene {
+    if args.hair == HairArg::KajiyaKay {
+        // Loaders give hair the BSDF (`Model::Hair`); the command line's default is
+        // Kajiya-Kay.
+        for m in &mut scene.materials {
+            if m.model == streak_scene::Model::Hair {
+                m.model = streak_scene::Model::KajiyaKay;
+            }
+        }
+    }
     if args.no_default_light {
         scene.headlight = None;
     } else if scene.headlight.is_some() && warn {
@@ -692,7 +717,7 @@ mod tests {
         let lines = [
             "scene.usda -o out.####.exr --png p.png --res 320x240 --frames -2-8x3 --tile 2/3 --camera /Cam --spp 7 \
              --time-slices 5 --bucket 24 --threads 3 --shading regular --cache bucket --level 3 --shading-rate 0.5 \
-             --shade-time 0.25 --no-motion --no-shadows --light-samples 6 --seed 9 --filter blackman-harris --filter-radius 1.75 \
+             --shade-time 0.25 --no-motion --no-shadows --light-samples 6 --hair chiang --seed 9 --filter blackman-harris --filter-radius 1.75 \
              --motion-tolerance 0 --stats s.json --quiet",
             "--frame 12.5 --level auto --shade-time close --filter gaussian",
             "",

@@ -452,6 +452,8 @@ struct Corners {
     p: [Vec3; 3],
     n: Option<[Vec3; 3]>,
     t: Option<[Vec3; 3]>,
+    /// Ribbons: the corners' places across the fibre.
+    across: Option<[f32; 3]>,
     inputs: Inputs,
 }
 
@@ -529,6 +531,7 @@ impl Corners {
             p: mix(&self.p, &other.p),
             n: self.n.as_ref().zip(other.n.as_ref()).map(|(a, b)| mix(a, b)),
             t: self.t.as_ref().zip(other.t.as_ref()).map(|(a, b)| mix(a, b)),
+            across: self.across,
             inputs: self.inputs,
         }
     }
@@ -539,7 +542,8 @@ fn corners(frame: &MeshFrame<'_>, vertices: [u32; 3]) -> Corners {
     let p = vertices.map(|v| world.transform_point3(frame.points.eval(v as usize)));
     let n = frame.normals.as_ref().map(|e| vertices.map(|v| frame.normal_from_object * e.eval(v as usize)));
     let t = frame.tangents.as_ref().map(|e| vertices.map(|v| world.transform_vector3(e.eval(v as usize))));
-    Corners { p, n, t, inputs: Inputs::new(frame, vertices) }
+    let across = frame.across.map(|a| vertices.map(|v| a.get(v as usize).copied().unwrap_or(0.0)));
+    Corners { p, n, t, across, inputs: Inputs::new(frame, vertices) }
 }
 
 fn shading_point(eye: Vec3, c: &Corners, b: Vec3) -> ShadingPoint {
@@ -550,7 +554,8 @@ fn shading_point(eye: Vec3, c: &Corners, b: Vec3) -> ShadingPoint {
         None => geometric,
     };
     let tangent = c.t.as_ref().map(|t| (t[0] * b.x + t[1] * b.y + t[2] * b.z).normalize_or(Vec3::Y));
-    ShadingPoint { position, normal, tangent, to_eye: (eye - position).normalize_or(Vec3::Z) }
+    let across = c.across.map(|a| (a[0] * b.x + a[1] * b.y + a[2] * b.z).clamp(-1.0, 1.0));
+    ShadingPoint { position, normal, tangent, across, to_eye: (eye - position).normalize_or(Vec3::Z) }
 }
 
 fn material<'a>(prepared: &'a Prepared<'_>, mesh: u32) -> &'a streak_shade::Material {

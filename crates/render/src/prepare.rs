@@ -21,6 +21,8 @@ pub(crate) struct MeshFrame<'s> {
     pub tangents: Option<PointEvaluator<'s>>,
     /// Material inputs given per vertex (they do not move).
     pub inputs: &'s [streak_scene::VertexInput],
+    /// Ribbons: each vertex's place across the fibre, -1 to 1.
+    pub across: Option<&'s [f32]>,
     pub world_from_object: Mat4,
     /// Inverse transpose of the upper 3x3, for normals.
     pub normal_from_object: Mat3,
@@ -42,6 +44,7 @@ impl<'s> MeshFrame<'s> {
             normals: mesh.normals.as_ref().map(|n| n.evaluator(time)),
             tangents: mesh.tangents.as_ref().map(|t| t.evaluator(time)),
             inputs: &mesh.inputs,
+            across: mesh.across.as_deref(),
             world_from_object,
             normal_from_object,
             camera_from_object: world_from_camera.inverse() * world_from_object,

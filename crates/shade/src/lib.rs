@@ -33,7 +33,7 @@
 //! use glam::Vec3;
 //! use streak_shade::{Light, Material, ShadingPoint, shade};
 //! let light = Light::distant(Vec3::NEG_Z, Vec3::ONE, 1.0, 0.0);
-//! let point = ShadingPoint { position: Vec3::ZERO, normal: Vec3::Z, tangent: None, to_eye: Vec3::Z };
+//! let point = ShadingPoint { position: Vec3::ZERO, normal: Vec3::Z, tangent: None, across: None, to_eye: Vec3::Z };
 //! let white = Material { diffuse: Vec3::ONE, specular: Vec3::ZERO, ..Material::default() };
 //! // A white Lambertian surface facing a unit distant light reflects 1/pi.
 //! let l = shade(&white, &[light], &point);
@@ -57,8 +57,13 @@ pub enum Model {
     /// ([`bsdf::Surface`]).
     #[default]
     Surface,
-    /// Kajiya-Kay fibre shading from the tangent.
+    /// The hair BSDF of Chiang et al. 2016 ([`bsdf::Hair`]: R, TT, TRT and the
+    /// rest), its absorption from `diffuse` and its roughness from `roughness`,
+    /// from the fibre tangent and the place across the ribbon.
     Hair,
+    /// Kajiya-Kay fibre shading from the tangent (diffuse `sin` and a specular
+    /// lobe; Kajiya & Kay 1989), cheaper and not energy-conserving.
+    KajiyaKay,
 }
 
 /// A material: the `UsdPreviewSurface` subset streak reads.
@@ -213,6 +218,9 @@ pub struct ShadingPoint {
     pub normal: Vec3,
     /// Unit fibre direction for hair.
     pub tangent: Option<Vec3>,
+    /// For hair ribbons: the point's place across the fibre, -1 to 1 (the offset
+    /// `h` of the hair BSDF); `None`: the middle.
+    pub across: Option<f32>,
     /// Unit direction from the point to the eye.
     pub to_eye: Vec3,
 }
@@ -250,7 +258,7 @@ pub fn shade_sampled(
 ) -> Vec3 {
     let mut out = material.emissive;
     let normal = match (material.model, point.tangent) {
-        (Model::Hair, Some(_)) => None,
+        (Model::Hair | Model::KajiyaKay, Some(_)) => None,
         _ => Some(if point.normal.dot(point.to_eye) < 0.0 { -point.normal } else { point.normal }),
     };
     for (l, light) in lights.iter().enumerate() {
@@ -278,6 +286,13 @@ fn reflect(material: &Material, point: &ShadingPoint, incident: &Incident, occlu
     let (wi, e) = (incident.direction, incident.irradiance);
     match (material.model, point.tangent) {
         (Model::Hair, Some(t)) => {
+            if !lit(incident) {
+                return Vec3::ZERO;
+            }
+            let hair = bsdf::Hair::from_color(material.diffuse, material.roughness);
+            e * hair.eval(t, point.normal, point.to_eye, wi, point.across.unwrap_or(0.0))
+        }
+        (Model::KajiyaKay, Some(t)) => {
             if !lit(incident) {
                 return Vec3::ZERO;
             }
@@ -324,7 +339,7 @@ mod tests {
     use std::f32::consts::PI;
 
     fn point(normal: Vec3) -> ShadingPoint {
-        ShadingPoint { position: Vec3::ZERO, normal, tangent: None, to_eye: Vec3::Z }
+        ShadingPoint { position: Vec3::ZERO, normal, tangent: None, across: None, to_eye: Vec3::Z }
     }
 
     #[test]
@@ -429,7 +444,7 @@ mod tests {
 
     #[test]
     fn hair_is_brightest_lit_across_the_fibre() {
-        let m = Material { model: Model::Hair, diffuse: Vec3::ONE, ..Material::default() };
+        let m = Material { model: Model::KajiyaKay, diffuse: Vec3::ONE, ..Material::default() };
         let l = Light::distant(Vec3::NEG_Z, Vec3::ONE, 1.0, 0.0);
         let mut p = point(Vec3::Z);
         p.tangent = Some(Vec3::X);
