@@ -8,7 +8,6 @@
 //! surface render exactly its diffuse colour.
 
 use glam::Vec3;
-use std::path::PathBuf;
 use streak_render::{RenderOptions, render};
 use streak_scene::{Input, Scene};
 use streak_usd::{LoadOptions, Loaded, load};
@@ -16,39 +15,19 @@ use streak_usd::{LoadOptions, Loaded, load};
 const W: u32 = 32;
 const H: u32 = 24;
 
-struct Dir(PathBuf);
+mod common;
+
+struct Dir(common::Dir);
 
 impl Dir {
     fn new(name: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("streak-usd-shading-{name}-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).expect("temp dir");
-        Self(dir)
+        Self(common::Dir::new("shading", name))
     }
 
     fn load(&self, body: &str) -> Loaded {
-        let file = self.0.join("scene.usda");
-        std::fs::write(&file, format!("#usda 1.0\n{CAMERA}\n{body}")).expect("write");
-        load(&file, &LoadOptions::default()).unwrap_or_else(|e| panic!("loads: {e}"))
+        self.0.load(body)
     }
 }
-
-impl Drop for Dir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-/// 4 x 3 units seen by 32 x 24 pixels: 8 pixels per unit.
-const CAMERA: &str = r#"
-def Camera "Cam" {
-    token projection = "orthographic"
-    float horizontalAperture = 40
-    float verticalAperture = 30
-    float2 clippingRange = (0.1, 100)
-    double3 xformOp:translate = (0, 0, 5)
-    uniform token[] xformOpOrder = ["xformOp:translate"]
-}
-"#;
 
 /// Two unit-height quads side by side filling the view: faces 0 (x < 0) and 1
 /// (x > 0), points 0 1 2 along the bottom and 3 4 5 along the top.
@@ -191,7 +170,7 @@ fn display_color_with_every_interpolation_colours_meshes_without_a_material() {
 #[test]
 fn bad_primvars_are_errors_naming_the_attribute() {
     let dir = Dir::new("bad");
-    let file = dir.0.join("bad.usda");
+    let file = dir.0.0.join("bad.usda");
     for (primvar, message) in [
         (r#"color3f[] primvars:displayColor = [(1, 0, 0)] ( interpolation = "uniform" )"#, "1 values for uniform"),
         (r#"color3f[] primvars:displayColor = [(1, 0, 0)] ( interpolation = "sideways" )"#, "interpolation sideways"),

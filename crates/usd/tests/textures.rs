@@ -7,7 +7,6 @@
 //! surface render exactly its diffuse colour.
 
 use glam::Vec3;
-use std::path::PathBuf;
 use streak_render::{RenderOptions, render};
 use streak_scene::Scene;
 use streak_usd::{LoadOptions, Loaded, load};
@@ -15,12 +14,14 @@ use streak_usd::{LoadOptions, Loaded, load};
 const W: u32 = 32;
 const H: u32 = 24;
 
-struct Dir(PathBuf);
+mod common;
+use common::CAMERA;
+
+struct Dir(common::Dir);
 
 impl Dir {
     fn new(name: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("streak-usd-textures-{name}-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).expect("temp dir");
+        let dir = common::Dir::new("textures", name);
         // 8 x 8, its quadrants red (top left), green (top right), blue (bottom left),
         // white (bottom right): bilinear lookups are exact inside each quadrant.
         let colour = |x: u32, y: u32| match (x < 4, y < 4) {
@@ -30,33 +31,14 @@ impl Dir {
             (false, false) => [255, 255, 255],
         };
         let pixels: Vec<u8> = (0..64).flat_map(|i| colour(i % 8, i / 8)).collect();
-        image::save_buffer(dir.join("quadrants.png"), &pixels, 8, 8, image::ColorType::Rgb8).expect("write");
+        image::save_buffer(dir.0.join("quadrants.png"), &pixels, 8, 8, image::ColorType::Rgb8).expect("write");
         Self(dir)
     }
 
     fn load(&self, st: &str, texture: &str) -> Loaded {
-        let file = self.0.join("scene.usda");
-        std::fs::write(&file, format!("#usda 1.0\n{CAMERA}\n{}", quad(st, texture))).expect("write");
-        load(&file, &LoadOptions::default()).unwrap_or_else(|e| panic!("loads: {e}"))
+        self.0.load(&quad(st, texture))
     }
 }
-
-impl Drop for Dir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-const CAMERA: &str = r#"
-def Camera "Cam" {
-    token projection = "orthographic"
-    float horizontalAperture = 40
-    float verticalAperture = 30
-    float2 clippingRange = (0.1, 100)
-    double3 xformOp:translate = (0, 0, 5)
-    uniform token[] xformOpOrder = ["xformOp:translate"]
-}
-"#;
 
 /// The quad with `st` (its four corners' texture coordinates, counter-clockwise
 /// from the lower left) and a material whose diffuse colour is the texture node's
@@ -188,7 +170,7 @@ fn scale_bias_transform2d_and_the_fallback() {
 #[test]
 fn a_transform2d_moves_the_texture() {
     let dir = Dir::new("transform2d");
-    let file = dir.0.join("scene.usda");
+    let file = dir.0.0.join("scene.usda");
     // The primvar reader through a UsdTransform2d translating st by half the image in
     // s: the quadrants swap left and right (repeat wrap).
     let text = format!("#usda 1.0\n{CAMERA}\n{}", quad(UNIT, "token inputs:wrapS = \"repeat\"\n            token inputs:wrapT = \"repeat\""))
