@@ -84,6 +84,8 @@ struct Plan {
     tasks: Vec<Task>,
     merges: Vec<(i64, String, std::ops::Range<usize>)>,
     skipped: Vec<i64>,
+    /// The frames submitted, each with its whole-frame output.
+    outputs: Vec<(i64, PathBuf)>,
     log_dir: PathBuf,
     /// Directories the outputs go to.
     dirs: std::collections::BTreeSet<PathBuf>,
@@ -266,7 +268,6 @@ fn plan(args: &SlurmArgs, cwd: &Path, streak: &Path) -> Result<Plan, String> {
     let mut command = vec![quote_path(streak), "render".to_owned()];
     command.extend(scene.iter().map(|s| quote_path(s)));
     command.push("--frame \"$frame\"".to_owned());
-    let expand = |p: &Path| quote_path(p); // streak puts the frame into its own #### pattern
     if n > 1 {
         command.push("--tile \"$tile/$TILES\"".to_owned());
         let pattern = tile_name(&output, 0, n);
@@ -277,12 +278,13 @@ fn plan(args: &SlurmArgs, cwd: &Path, streak: &Path) -> Result<Plan, String> {
             command.push(format!("--stats {}", quote_with_tile(&s)));
         }
     } else {
-        command.push(format!("-o {}", expand(&output)));
+        // streak puts the frame into its own #### pattern.
+        command.push(format!("-o {}", quote_path(&output)));
         if let Some(p) = &png {
-            command.push(format!("--png {}", expand(p)));
+            command.push(format!("--png {}", quote_path(p)));
         }
         if let Some(s) = &stats {
-            command.push(format!("--stats {}", expand(s)));
+            command.push(format!("--stats {}", quote_path(s)));
         }
     }
     command.push("--quiet".to_owned());
@@ -317,7 +319,8 @@ fn plan(args: &SlurmArgs, cwd: &Path, streak: &Path) -> Result<Plan, String> {
             }
         }
     }
-    Ok(Plan { array, tasks, merges, skipped, log_dir, dirs })
+    let outputs = todo.iter().map(|&frame| (frame, render::frame_path(&output, frame))).collect();
+    Ok(Plan { array, tasks, merges, skipped, outputs, log_dir, dirs })
 }
 
 /// `out.0001.exr` -> `out.0001.tile2of4.exr`: where tile `i` of `n` of a frame goes.
@@ -455,10 +458,8 @@ fn wait(args: &SlurmArgs, plan: &Plan, array: &str, merges: &[(i64, String)]) ->
             None => {}
         }
     }
-    let output = absolute(&std::env::current_dir().unwrap_or_default(), &args.render.output);
-    for frame in plan.tasks.iter().map(|t| t.frame).collect::<std::collections::BTreeSet<_>>() {
-        let path = render::frame_path(&output, frame);
-        if !complete(&path) && !failed.iter().any(|f| f.starts_with(&format!("frame {frame} "))) {
+    for (frame, path) in &plan.outputs {
+        if !complete(path) && !failed.iter().any(|f| f.starts_with(&format!("frame {frame} "))) {
             failed.push(format!("frame {frame}: {} is missing", path.display()));
         }
     }

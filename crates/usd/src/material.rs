@@ -289,13 +289,14 @@ enum Source {
         fallback: Option<Value>,
         reader: String,
     },
-    /// Connected to a readable UsdUVTexture looked up at the primvar `varname`
-    /// (`input` still to be set); `constant` is the value where a gprim has no such
-    /// primvar (the texture's fallback), or everywhere when `st` is not a primvar.
+    /// Connected to a UsdUVTexture read through output `channel` (`None`: `rgb`).
+    /// `read`: the texture looked up at the primvar named (`input` still to be set),
+    /// when it could be read and `st` is a primvar; `constant` is the value where a
+    /// gprim has no such primvar (the fallback), or everywhere otherwise.
     Texture {
-        texture: TextureInput,
-        varname: Option<String>,
+        read: Option<(TextureInput, String)>,
         constant: glam::Vec4,
+        channel: Option<usize>,
     },
     None,
 }
@@ -415,8 +416,8 @@ impl Inputs<'_> {
                 self.primvars.borrow_mut().push(PrimvarInput { input, varname });
                 return Ok(used);
             }
-            Source::Texture { mut texture, varname, constant } => {
-                return Ok(self.textured(input, &mut texture, varname, constant));
+            Source::Texture { read, constant, channel } => {
+                return Ok(self.textured(input, read, constant, channel));
             }
             Source::Shader { what, fallback, .. } => {
                 let used = fallback.as_ref().and_then(values::vec4_rgb).map_or(default, |c| c.as_vec3());
@@ -465,9 +466,9 @@ impl Inputs<'_> {
                 }
                 return Ok(used);
             }
-            Source::Texture { mut texture, varname, constant } => {
+            Source::Texture { read, constant, channel } => {
                 return match input {
-                    Some(input) => Ok(self.textured(input, &mut texture, varname, constant).x),
+                    Some(input) => Ok(self.textured(input, read, constant, channel).x),
                     None => {
                         let used = constant.x;
                         warnings.push(format!(
@@ -501,20 +502,21 @@ impl Inputs<'_> {
         }
     }
 
-    /// Records that `input` reads `texture` at the primvar `varname` (or is its
-    /// constant), and returns the value to use where a gprim has no such primvar.
+    /// Records that `input` reads a texture at a primvar (when `read`), and returns
+    /// the value to use where a gprim has no such primvar: `constant` through
+    /// `channel`.
     fn textured(
         &self,
         input: Input,
-        texture: &mut TextureInput,
-        varname: Option<String>,
+        read: Option<(TextureInput, String)>,
         constant: glam::Vec4,
+        channel: Option<usize>,
     ) -> Vec3 {
-        let value = match texture.channel {
+        let value = match channel {
             None => constant.truncate(),
             Some(c) => Vec3::splat(constant[c.min(3)]),
         };
-        let Some(varname) = varname else { return value };
+        let Some((mut texture, varname)) = read else { return value };
         texture.input = input;
         self.textures.borrow_mut().push(texture.clone());
         let mut primvars = self.primvars.borrow_mut();
@@ -601,12 +603,9 @@ impl Inputs<'_> {
             Some(other) => (values::token(&other).unwrap_or_default().to_owned(), None),
             None => (String::new(), None),
         };
+        let unread = Source::Texture { read: None, constant: fallback_value, channel };
         if authored.is_empty() {
-            return Ok(Some(Source::Texture {
-                texture: self.placeholder(fallback_value, channel),
-                varname: None,
-                constant: fallback_value,
-            }));
+            return Ok(Some(unread));
         }
         let file = crate::texture::resolve(std::path::Path::new(&self.ctx.file), &authored, resolved.as_deref());
         let key = (file.clone(), space, wraps);
@@ -631,37 +630,18 @@ impl Inputs<'_> {
                 }
             },
         };
-        let Some(texture) = texture else {
-            return Ok(Some(Source::Texture {
-                texture: self.placeholder(fallback_value, channel),
-                varname: None,
-                constant: fallback_value,
-            }));
-        };
+        let Some(texture) = texture else { return Ok(Some(unread)) };
         // inputs:st: a primvar reader, possibly through a UsdTransform2d.
         let (varname, transform, st) = self.texture_coordinates(prim, path)?;
         let input = TextureInput { input: Input::Diffuse, texture, channel, scale, bias, transform };
         Ok(Some(match varname {
-            Some(varname) => Source::Texture { constant: fallback_value, varname: Some(varname), texture: input },
+            Some(varname) => Source::Texture { read: Some((input, varname)), constant: fallback_value, channel },
             None => {
                 // A constant st: the texture's value there, everywhere.
                 let at = input.texture.sample(transform.apply(st), 0.0) * scale + bias;
-                Source::Texture { constant: at, varname: None, texture: input }
+                Source::Texture { read: None, constant: at, channel }
             }
         }))
-    }
-
-    /// A texture input standing for nothing read: only its constant is used.
-    fn placeholder(&self, value: glam::Vec4, channel: Option<usize>) -> TextureInput {
-        let texture = Arc::new(Texture::new(1, 1, vec![value], [Wrap::Clamp; 2]).unwrap_or_else(|| unreachable!()));
-        TextureInput {
-            input: Input::Diffuse,
-            texture,
-            channel,
-            scale: glam::Vec4::ONE,
-            bias: glam::Vec4::ZERO,
-            transform: Transform2d::default(),
-        }
     }
 
     /// One warning per message (a texture read for several inputs fails once).
