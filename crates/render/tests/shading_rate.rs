@@ -102,3 +102,37 @@ fn auto_is_deterministic_across_threads_and_hair_stays_coarse() {
     let hair = s.meshes.iter().filter(|m| m.tangents.is_some()).map(|m| m.triangles.len() as u64).sum::<u64>();
     assert!(h[0] + h[1] >= hair, "{h:?}, {hair} hair triangles");
 }
+
+#[test]
+fn on_dense_fur_auto_costs_about_level_one_and_looks_no_worse() {
+    // Fur dense enough to hide its body, as on production fur (and on the
+    // `fur_ball_20k` fixture): auto shades hair at level 1 and pays little for the
+    // body seen between hairs. (A sparse ball, whose body shows, costs more under
+    // auto, and rightly: level 1 smears the body's shadows.) The ball stands still
+    // here, so that no turn of the ball blurs the reference: level 1's coarse
+    // Gouraud shading of the body imitates that blur, and on this ball moving it
+    // scores 0.13 dB above auto (on the moving `fur_ball_20k`, auto is 0.006 dB
+    // above level 1).
+    let mut s = streak_scene::builtin::fur_ball_with(24_000);
+    s.motion_blur = false;
+    let mut o = options(160, 120);
+    o.spp = 8;
+    o.time_slices = 8;
+    let auto = run(&s, &o);
+    let mut fixed = o.clone();
+    fixed.shading_rate = None;
+    fixed.level = Level::new(1).expect("valid level");
+    let one = run(&s, &fixed);
+    let mut reference = o.clone();
+    reference.shading = ShadingMode::Regular;
+    reference.spp = 64;
+    reference.time_slices = 64;
+    let reference = run(&s, &reference);
+    let (a, b) = (auto.stats.shading_samples, one.stats.shading_samples);
+    assert!(a as f64 <= 1.1 * b as f64, "auto shades {a} nodes, level 1 {b}");
+    let (da, d1) = (psnr(&auto, &reference), psnr(&one, &reference));
+    let h = &auto.stats.level_histogram;
+    let hair = s.meshes.iter().filter(|m| m.tangents.is_some()).map(|m| m.triangles.len() as u64).sum::<u64>();
+    assert!(h[0] + h[1] >= hair, "{h:?}, {hair} hair triangles");
+    assert!(da >= d1, "auto {da:.2} dB against level 1's {d1:.2} dB");
+}

@@ -14,6 +14,13 @@ pub const FUR_BALL_HAIRS: usize = 3000;
 /// distant light and a sphere light fill, seen by a 35 mm camera.
 #[must_use]
 pub fn fur_ball() -> Scene {
+    fur_ball_with(FUR_BALL_HAIRS)
+}
+
+/// [`fur_ball`] with `hairs` hairs: the same hairs, first to last (hair `h` does
+/// not depend on how many there are), so a denser ball hides more of its body.
+#[must_use]
+pub fn fur_ball_with(hairs: usize) -> Scene {
     let frame = 1.0;
     let motion = AnimatedTransform::identity().then_local(vec![
         AnimatedOp {
@@ -42,9 +49,9 @@ pub fn fur_ball() -> Scene {
     };
 
     let segments = 4;
-    let mut points = Vec::with_capacity(FUR_BALL_HAIRS * (segments + 1));
+    let mut points = Vec::with_capacity(hairs * (segments + 1));
     let mut widths = Vec::with_capacity(points.capacity());
-    for h in 0..FUR_BALL_HAIRS {
+    for h in 0..hairs {
         let u = unit_float(h as u32, 0);
         let v = unit_float(h as u32, 1);
         // Uniform on the sphere.
@@ -64,7 +71,7 @@ pub fn fur_ball() -> Scene {
     let hair = Curves {
         path: "/FurBall/Hair".into(),
         points: PointSamples::fixed(points),
-        vertex_counts: vec![segments as u32 + 1; FUR_BALL_HAIRS],
+        vertex_counts: vec![segments as u32 + 1; hairs],
         basis: Basis::Linear,
         wrap: Wrap::Nonperiodic,
         widths: CurvePrimvar { values: widths, interpolation: Interpolation::Vertex },
