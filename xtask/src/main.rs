@@ -8,7 +8,7 @@
 //!   there yet;
 //! - `--on-demand NAME` (repeatable) also writes `target/fixtures/NAME.usdc`, a scene
 //!   too large to commit, for benchmarks, reports and by-hand renders (see [`ON_DEMAND`]):
-//!   `fur_large` (150k hairs; `--large` is short for it) and `fur_ball_20k` (20k
+//!   `fur_large` (200k hairs; `--large` is short for it), `fur_1m` (1M hairs) and `fur_ball_20k` (20k
 //!   catmullRom hairs of 6 CVs on a ball that translates and turns 30 degrees in the
 //!   shutter, two shadowing lights, 480x360: the measured kind of issue 8), and
 //!   `fur_ball_lit` (the same lit as in production: soft key, fill, rect rim). `cargo xtask
@@ -56,8 +56,9 @@ const USD_CORE: &str = "usd-core==26.11";
 
 /// Fixtures written into `target/fixtures/NAME.usdc` on demand only (too large to
 /// commit), with what they are; `fixtures/generate.py` knows the same names.
-pub(crate) const ON_DEMAND: [(&str, &str); 3] = [
-    ("fur_large", "150k linear hairs of 5 points on a ball, 320x240"),
+pub(crate) const ON_DEMAND: [(&str, &str); 4] = [
+    ("fur_large", "200k linear hairs of 5 points on a ball (1.6 M triangles), 320x240"),
+    ("fur_1m", "1M linear hairs of 6 points on a ball (10 M triangles, the original's production size), 320x240"),
     (
         "fur_ball_20k",
         "20k catmullRom hairs of 6 CVs on a ball translating and turning 30 degrees in the shutter, \
@@ -81,7 +82,7 @@ struct Cli {
 enum Task {
     /// Regenerate the committed USD fixtures in fixtures/ (Python usd-core in a venv).
     Fixtures {
-        /// Also write a large fur fixture (150k hairs) into target/fixtures/ (= `--on-demand fur_large`).
+        /// Also write a large fur fixture (200k hairs) into target/fixtures/ (= `--on-demand fur_large`).
         #[arg(long)]
         large: bool,
         /// Also write the on-demand fixture NAME.usdc into target/fixtures/ (repeatable).

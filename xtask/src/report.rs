@@ -1041,6 +1041,15 @@ struct SppRow {
     level: u8,
     /// Regular seconds / fixed-level seconds.
     level_speedup: f64,
+    /// Regular shading's geometry thread-seconds (instancing, setup, sample tests)
+    /// per visible sample, in nanoseconds; `None` when the binary reports no phases.
+    geometry_ns_per_visible_sample: Option<f64>,
+}
+
+/// The geometry phase's thread-nanoseconds per visible sample of the fastest repeat.
+fn geometry_ns(run: &Run) -> Option<f64> {
+    let visible = run.stats.visible_samples;
+    run.fastest().geometry.filter(|_| visible > 0).map(|g| g * 1e9 / visible as f64)
 }
 
 /// The fixed level of section 7 beside auto.
@@ -1054,28 +1063,35 @@ fn spp_section(
     speedups: &[Undersampling],
     images: &Path,
 ) -> Result<Section, String> {
-    let spps: [u32; 3] = if settings.quick { [1, 4, 16] } else { [4, 16, 64] };
-    let mut table = Table::new(&["scene", "spp", "regular s", "auto s", "auto speedup", "level s", "level speedup"]);
+    let spps: &[u32] = if settings.quick { &[1, 4, 16] } else { &[4, 16, 32, 64] };
+    let mut table = Table::new(&[
+        "scene",
+        "spp",
+        "regular s",
+        "auto s",
+        "auto speedup",
+        "level s",
+        "level speedup",
+        "geometry ns / visible sample",
+    ]);
     let mut rows = Vec::new();
     let mut lines = Vec::new();
     for u in speedups {
         let (mut auto_line, mut level_line) = (Vec::new(), Vec::new());
-        for spp in spps {
-            let (regular, auto, level) = if spp == settings.spp {
+        for &spp in spps {
+            let (regular, auto, level, geometry_ns) = if spp == settings.spp {
                 let level = u.level(SPP_LEVEL).ok_or("section 1 has no level-1 run")?;
-                (u.regular.render(), u.auto.render(), level.render())
+                (u.regular.render(), u.auto.render(), level.render(), geometry_ns(&u.regular))
             } else {
                 let base = render_args(settings.res, spp);
-                let mut run = |name: &str, args: &[&str]| -> Result<f64, String> {
-                    Ok(runner
-                        .render(&format!("spp{spp}-{name}"), &u.scene, &with(&base, args), settings.repeat)?
-                        .render())
+                let mut run = |name: &str, args: &[&str]| -> Result<Run, String> {
+                    runner.render(&format!("spp{spp}-{name}"), &u.scene, &with(&base, args), settings.repeat)
                 };
                 let regular = run("regular", &["--shading", "regular"])?;
                 let auto = run("auto", &["--shading", "undersampled", "--level", "auto", "--shade-time", "center"])?;
                 let fixed = ["--shading", "undersampled", "--level", &SPP_LEVEL.to_string(), "--shade-time", "center"];
                 let level = run(&format!("l{SPP_LEVEL}"), &fixed)?;
-                (regular, auto, level)
+                (regular.render(), auto.render(), level.render(), geometry_ns(&regular))
             };
             let row = SppRow {
                 scene: u.scene.label.clone(),
@@ -1086,6 +1102,7 @@ fn spp_section(
                 level_seconds_min: level,
                 level: SPP_LEVEL,
                 level_speedup: regular / level,
+                geometry_ns_per_visible_sample: geometry_ns,
             };
             auto_line.push((spp, row.auto_speedup));
             level_line.push((spp, row.level_speedup));
@@ -1097,6 +1114,7 @@ fn spp_section(
                 format!("{:.2}x", row.auto_speedup),
                 seconds(level),
                 format!("{:.2}x", row.level_speedup),
+                geometry_ns.map_or_else(|| "n/a".to_owned(), |ns| format!("{ns:.1}")),
             ]);
             rows.push(row);
         }
@@ -1112,7 +1130,8 @@ fn spp_section(
          {res}, as many time slices as spp, render seconds (min of {repeat}); undersampled at `--level auto` and \
          at level {SPP_LEVEL}, shaded at the centre of the shutter; the {spp}-spp rows are section 1's runs. \
          Regular shading's cost grows with the visible samples, undersampling's with the shading points, so the \
-         speedup grows with spp.\n\n{}\n![speedup against spp](images/{plot})\n",
+         speedup grows with spp. *Geometry ns / visible sample*: regular shading's `seconds.geometry` (thread-seconds of \
+         instancing, setup and sample tests) per visible sample, which should not grow with spp.\n\n{}\n![speedup against spp](images/{plot})\n",
         table.markdown(),
         res = res(settings.res),
         repeat = settings.repeat,
