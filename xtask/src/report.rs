@@ -64,9 +64,14 @@ pub struct ReportArgs {
     /// Also report target/fixtures/fur_large.usdc (generated when missing).
     #[arg(long)]
     pub(crate) large: bool,
-    /// Tiny settings for a smoke run (160x120, 4 spp, 1 repeat); skips the 1080p memory section.
+    /// Tiny settings for a smoke run (160x120, 4 spp, 1 repeat); skips the 1080p memory
+    /// section and, unless --lit, the production-lit fur section.
     #[arg(long)]
     pub(crate) quick: bool,
+    /// Run section 8 (target/fixtures/fur_ball_lit.usdc, generated when missing) even
+    /// with --quick, at a quarter of its resolution.
+    #[arg(long)]
+    pub(crate) lit: bool,
     /// Output folder: DIR/report.md, DIR/report.json, DIR/images/ (pictures, plots), DIR/runs/
     /// (EXRs, stats) [default: target/report].
     #[arg(long)]
@@ -132,6 +137,8 @@ pub(crate) struct Settings {
     pub(crate) quick: bool,
     large: bool,
     memory: bool,
+    /// Section 8, production-lit fur.
+    lit: bool,
 }
 
 impl Settings {
@@ -149,6 +156,7 @@ impl Settings {
             quick: args.quick,
             large: args.large,
             memory: !args.quick,
+            lit: args.lit || !args.quick,
         }
     }
 
@@ -160,6 +168,9 @@ impl Settings {
         }
         if self.quick {
             c.push_str(" --quick");
+            if self.lit {
+                c.push_str(" --lit");
+            }
         }
         c
     }
@@ -538,6 +549,7 @@ struct Sections {
     memory: serde_json::Value,
     time: serde_json::Value,
     speedup_vs_spp: serde_json::Value,
+    lit_fur: serde_json::Value,
 }
 
 pub fn report(args: &ReportArgs) -> Result<(), String> {
@@ -560,20 +572,22 @@ pub fn report(args: &ReportArgs) -> Result<(), String> {
     let mut environment = Environment::collect(&root, &streak, threads);
     let mut runner = Runner { streak, root: root.clone(), dir, threads, runs: Vec::new() };
 
-    eprintln!("1/7 undersampling speedup");
+    eprintln!("1/8 undersampling speedup");
     let (speedup_section, speedups) = undersampling(&mut runner, &settings, &scenes, &images)?;
-    eprintln!("2/7 geometry");
+    eprintln!("2/8 geometry");
     let (geometry_section, geometries) = geometry(&mut runner, &settings, &scenes)?;
-    eprintln!("3/7 culling");
+    eprintln!("3/8 culling");
     let culling_section = culling(&speedups, &geometries)?;
-    eprintln!("4/7 sample tests");
+    eprintln!("4/8 sample tests");
     let sample_section = sample_tests(&settings, &speedups)?;
-    eprintln!("5/7 memory");
+    eprintln!("5/8 memory");
     let memory_section = memory(&mut runner, &settings, &scenes, &speedups)?;
-    eprintln!("6/7 where the time goes");
+    eprintln!("6/8 where the time goes");
     let time_section = time_section(&settings, &speedups)?;
-    eprintln!("7/7 speedup against spp");
+    eprintln!("7/8 speedup against spp");
     let spp_section = spp_section(&mut runner, &settings, &speedups, &images)?;
+    eprintln!("8/8 production-lit fur");
+    let lit_section = lit_section(&mut runner, &settings, &root)?;
     environment.load_average_end = load_average();
 
     let mut markdown = header(&settings, &environment);
@@ -585,6 +599,7 @@ pub fn report(args: &ReportArgs) -> Result<(), String> {
         &memory_section,
         &time_section,
         &spp_section,
+        &lit_section,
     ] {
         markdown.push('\n');
         markdown.push_str(&section.markdown);
@@ -602,6 +617,7 @@ pub fn report(args: &ReportArgs) -> Result<(), String> {
             memory: memory_section.json,
             time: time_section.json,
             speedup_vs_spp: spp_section.json,
+            lit_fur: lit_section.json,
         },
         runs: &runner.runs,
     };
@@ -1136,6 +1152,126 @@ fn spp_section(
         res = res(settings.res),
         repeat = settings.repeat,
         spp = settings.spp,
+    );
+    section(markdown, &rows)
+}
+
+/// Section 8's samples per pixel (the target: undersampled at least 3x faster
+/// than regular at equal quality at 32 spp), and its reference's multiple of them.
+const LIT_SPP: u32 = 32;
+const LIT_REFERENCE_FACTOR: u32 = 3;
+/// Light samples per shading point per light of section 8's rows.
+const LIT_LIGHT_SAMPLES: [u32; 2] = [1, 4];
+
+#[derive(Debug, Serialize)]
+struct LitRow {
+    light_samples: u32,
+    regular_seconds_min: f64,
+    undersampled_seconds_min: f64,
+    /// Regular seconds / undersampled seconds.
+    speedup: f64,
+    regular_shading_samples: u64,
+    undersampled_shading_samples: u64,
+    regular_shadow_rays: u64,
+    undersampled_shadow_rays: u64,
+    regular_vs_reference: Difference,
+    undersampled_vs_reference: Difference,
+}
+
+/// Section 8: regular against undersampled (`--level auto`) shading on the
+/// production-lit fur fixture, at [`LIT_SPP`] and several light-sample counts,
+/// against a regular reference at [`LIT_REFERENCE_FACTOR`] times the spp.
+fn lit_section(runner: &mut Runner, settings: &Settings, root: &Path) -> Result<Section, String> {
+    let title = "## 8. Production-lit fur\n\n";
+    if !settings.lit {
+        return section(format!("{title}Skipped (`--quick` without `--lit`).\n"), &Vec::<LitRow>::new());
+    }
+    let path = crate::on_demand_fixture(root, "fur_ball_lit")?;
+    let scene = Scene {
+        label: "target/fixtures/fur_ball_lit.usdc".to_owned(),
+        key: "fur_ball_lit".to_owned(),
+        path: Some(path),
+    };
+    // The fixture's own 480x360, or a quarter of it for a quick look.
+    let res_arg: &[&str] = if settings.quick { &["--res", "240x180"] } else { &[] };
+    let args = |spp: u32, n: u32, more: &[&str]| {
+        let mut a: Vec<String> = res_arg.iter().map(|s| (*s).to_owned()).collect();
+        a.extend(["--spp".to_owned(), spp.to_string(), "--light-samples".to_owned(), n.to_string()]);
+        a.extend(more.iter().map(|s| (*s).to_owned()));
+        a
+    };
+    let reference_n = LIT_LIGHT_SAMPLES[LIT_LIGHT_SAMPLES.len() - 1];
+    let reference_spp = LIT_SPP * LIT_REFERENCE_FACTOR;
+    let reference = runner.render(
+        "lit-reference",
+        &scene,
+        &args(reference_spp, reference_n, &["--shading", "regular", "--seed", "7"]),
+        1,
+    )?;
+    let mut table = Table::new(&[
+        "light samples",
+        "regular s",
+        "undersampled s",
+        "speedup",
+        "shading samples (reg / und)",
+        "shadow rays (reg / und)",
+        "PSNR regular",
+        "PSNR undersampled",
+        "gap",
+    ]);
+    let mut rows = Vec::new();
+    for n in LIT_LIGHT_SAMPLES {
+        let regular = runner.render(
+            &format!("lit-regular-n{n}"),
+            &scene,
+            &args(LIT_SPP, n, &["--shading", "regular"]),
+            settings.repeat,
+        )?;
+        let under = runner.render(
+            &format!("lit-undersampled-n{n}"),
+            &scene,
+            &args(LIT_SPP, n, &["--shading", "undersampled", "--level", "auto"]),
+            settings.repeat,
+        )?;
+        let row = LitRow {
+            light_samples: n,
+            regular_seconds_min: regular.render(),
+            undersampled_seconds_min: under.render(),
+            speedup: regular.render() / under.render(),
+            regular_shading_samples: regular.stats.shading_samples,
+            undersampled_shading_samples: under.stats.shading_samples,
+            regular_shadow_rays: regular.stats.shadow_rays,
+            undersampled_shadow_rays: under.stats.shadow_rays,
+            regular_vs_reference: runner.compare(&regular, &reference)?,
+            undersampled_vs_reference: runner.compare(&under, &reference)?,
+        };
+        let gap = match (row.regular_vs_reference.psnr_db, row.undersampled_vs_reference.psnr_db) {
+            (Some(r), Some(u)) => format!("{:.2} dB", r - u),
+            _ => "n/a".to_owned(),
+        };
+        table.row(vec![
+            n.to_string(),
+            seconds(row.regular_seconds_min),
+            seconds(row.undersampled_seconds_min),
+            format!("{:.2}x", row.speedup),
+            format!("{} / {}", count(row.regular_shading_samples), count(row.undersampled_shading_samples)),
+            format!("{} / {}", count(row.regular_shadow_rays), count(row.undersampled_shadow_rays)),
+            psnr(row.regular_vs_reference.psnr_db),
+            psnr(row.undersampled_vs_reference.psnr_db),
+            gap,
+        ]);
+        rows.push(row);
+    }
+    let markdown = format!(
+        "{title}`{label}` (the 20k-hair ball under a soft DistantLight key, a SphereLight fill and a RectLight \
+         rim, all shadowing), {res}, {LIT_SPP} spp, render seconds (min of {repeat}); undersampled at `--level \
+         auto`. PSNR against one regular render at {reference_spp} spp and {reference_n} light samples; *gap* = \
+         regular's PSNR minus undersampled's. Equal quality is a gap of at most 1 dB; the target is a \
+         speedup of at least 3x at equal quality.\n\n{}",
+        table.markdown(),
+        label = scene.label,
+        res = if settings.quick { "240x180" } else { "480x360" },
+        repeat = settings.repeat,
     );
     section(markdown, &rows)
 }
