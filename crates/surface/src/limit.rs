@@ -3,6 +3,7 @@
 //! `assign*LimitTangentMasks` of `catmarkScheme.h` and `loopScheme.h`).
 
 use crate::Scheme;
+use crate::refine::Mask;
 use crate::stencil::Stencil;
 use crate::topology::{Level, Ring, Rule};
 use std::f64::consts::PI;
@@ -63,6 +64,62 @@ fn is_sharp(level: &Level, e: u32) -> bool {
     level.edge_sharpness[e as usize] > 0.0
 }
 
+/// The limit mask of `v` (which has faces) over corners of the finest level: the
+/// corner, crease and smooth limit masks of its limit rule. Ring neighbours are
+/// read in the ring's faces (face `i`'s next corner lies along ring edge `i`), so a
+/// face-varying channel whose values match around `v` reads the same mask.
+pub(crate) fn limit_position(level: &Level, scheme: Scheme, v: u32) -> Mask {
+    let rule = limit_rule(level, scheme, v);
+    let faces = level.vertex_faces.get(v as usize);
+    let me = faces.first().map_or(0, |&f| level.corner_of(f, v));
+    let ring = level.rings[v as usize].as_ref();
+    match (rule, ring) {
+        (Rule::Crease, _) => {
+            let mut row = vec![(me, 2.0 / 3.0)];
+            for &e in level.vertex_edges.get(v as usize).iter().filter(|&&e| is_sharp(level, e)) {
+                row.push((level.edge_corner(e, neighbor(level, v, e)), 1.0 / 6.0));
+            }
+            row
+        }
+        (Rule::Smooth, Some(ring)) => {
+            // Smooth limit rules need an interior ring (see `limit_rule`).
+            let n = ring.edges.len() as f64;
+            let at = |(f, c): (u32, usize), k: usize| {
+                let start = level.face_offsets[f as usize];
+                let len = level.face(f as usize).len();
+                start + (c + k) % len
+            };
+            let mut row = Vec::new();
+            match scheme {
+                Scheme::CatmullClark => {
+                    let fw = 1.0 / (n * (n + 5.0));
+                    let ew = 4.0 * fw;
+                    row.push((me, 1.0 - n * (ew + fw)));
+                    for &fc in &ring.faces {
+                        row.push((at(fc, 1), ew));
+                        row.push((at(fc, 2), fw));
+                    }
+                }
+                Scheme::Loop => {
+                    let ew = if ring.edges.len() == 6 {
+                        1.0 / 12.0
+                    } else {
+                        let beta = 0.25 * (2.0 * PI / n).cos() + 0.375;
+                        let gamma = (0.625 - beta * beta) / n;
+                        1.0 / (n + 3.0 / (8.0 * gamma))
+                    };
+                    row.push((me, 1.0 - ew * n));
+                    for &fc in &ring.faces {
+                        row.push((at(fc, 1), ew));
+                    }
+                }
+            }
+            row
+        }
+        _ => vec![(me, 1.0)],
+    }
+}
+
 pub(crate) fn limit(level: &Level, scheme: Scheme) -> Limit {
     let mut position = Stencil::new();
     let mut tangent1 = Stencil::new();
@@ -72,46 +129,12 @@ pub(crate) fn limit(level: &Level, scheme: Scheme) -> Limit {
         let rule = limit_rule(level, scheme, v);
         let edges = level.vertex_edges.get(v as usize);
         // Position.
-        match rule {
-            Rule::Corner => position.push_row(&[(v, 1.0)]),
-            Rule::Crease => {
-                let mut row = vec![(v, 2.0 / 3.0)];
-                for &e in edges.iter().filter(|&&e| is_sharp(level, e)) {
-                    row.push((neighbor(level, v, e), 1.0 / 6.0));
-                }
-                position.push_row(&row);
-            }
-            Rule::Smooth => {
-                let n = edges.len() as f64;
-                let mut row = Vec::new();
-                match scheme {
-                    Scheme::CatmullClark => {
-                        let fw = 1.0 / (n * (n + 5.0));
-                        let ew = 4.0 * fw;
-                        row.push((v, 1.0 - n * (ew + fw)));
-                        if let Some(ring) = &level.rings[v as usize] {
-                            for (&e, &fc) in ring.edges.iter().zip(&ring.faces) {
-                                row.push((neighbor(level, v, e), ew));
-                                row.push((diagonal(level, fc), fw));
-                            }
-                        }
-                    }
-                    Scheme::Loop => {
-                        let ew = if edges.len() == 6 {
-                            1.0 / 12.0
-                        } else {
-                            let beta = 0.25 * (2.0 * PI / n).cos() + 0.375;
-                            let gamma = (0.625 - beta * beta) / n;
-                            1.0 / (n + 3.0 / (8.0 * gamma))
-                        };
-                        row.push((v, 1.0 - ew * n));
-                        for &e in edges {
-                            row.push((neighbor(level, v, e), ew));
-                        }
-                    }
-                }
-                position.push_row(&row);
-            }
+        if level.vertex_faces.get(v as usize).is_empty() {
+            position.push_row(&[(v, 1.0)]);
+        } else {
+            let row: Vec<(u32, f64)> =
+                limit_position(level, scheme, v).iter().map(|&(c, w)| (level.face_verts[c], w)).collect();
+            position.push_row(&row);
         }
 
         // Sectors and their normals.

@@ -40,7 +40,7 @@ pub(crate) fn child_edge_sharpness(method: CreaseMethod, s: f32, around: &[f32])
 
 /// The fractional weight of a vertex's parent rule when the rule changes with the
 /// decay (`Sdc::Crease::ComputeFractionalWeightAtVertex`).
-fn transition_weight(parent_vertex: f32, child_vertex: f32, parent: &[f32], child: &[f32]) -> f64 {
+pub(crate) fn transition_weight(parent_vertex: f32, child_vertex: f32, parent: &[f32], child: &[f32]) -> f64 {
     let mut sum = 0.0f64;
     let mut count = 0u32;
     if parent_vertex > 0.0 && child_vertex <= 0.0 {
@@ -61,49 +61,55 @@ pub(crate) struct Step {
     pub stencil: Stencil,
 }
 
-/// A weighted sum over parent vertices, merged when pushed into a stencil.
-type Mask = Vec<(u32, f64)>;
+/// A weighted sum over a level's corners (face-vertex slots, indices into
+/// `Level::face_verts`), merged when pushed into a stencil: vertex data reads a
+/// corner's vertex, a face-varying channel the value the corner's face holds there.
+/// Masks name corners rather than vertices so that both refinements share them.
+pub(crate) type Mask = Vec<(usize, f64)>;
 
-fn scaled(mask: &Mask, w: f64) -> impl Iterator<Item = (u32, f64)> + '_ {
+fn scaled(mask: &Mask, w: f64) -> impl Iterator<Item = (usize, f64)> + '_ {
     mask.iter().map(move |&(i, x)| (i, x * w))
 }
 
-/// The mask of `v`'s rule, `face_points` giving each incident face's point (CC) as
-/// a parent mask.
-fn vertex_mask(
-    level: &Level,
-    scheme: Scheme,
-    v: u32,
-    rule: Rule,
-    sharp: &[f32],
-    face_point: &dyn Fn(u32) -> Mask,
-) -> Mask {
+/// The face point of `f` (Catmull-Clark): the average of its corners.
+pub(crate) fn face_point(level: &Level, f: u32) -> Mask {
+    let start = level.face_offsets[f as usize];
+    let n = level.face(f as usize).len();
+    let w = 1.0 / n as f64;
+    (start..start + n).map(|c| (c, w)).collect()
+}
+
+/// The mask of `v`'s rule (`v` has faces), `sharp` the sharpness of its edges in
+/// `vertex_edges` order.
+fn vertex_mask(level: &Level, scheme: Scheme, v: u32, rule: Rule, sharp: &[f32]) -> Mask {
     let edges = level.vertex_edges.get(v as usize);
+    let faces = level.vertex_faces.get(v as usize);
+    let me = faces.first().map_or(0, |&f| level.corner_of(f, v));
+    let end = |e: u32| level.edge_corner(e, level.other(e, v));
     match rule {
-        Rule::Corner => vec![(v, 1.0)],
+        Rule::Corner => vec![(me, 1.0)],
         Rule::Crease => {
-            let mut m = vec![(v, 0.75)];
+            let mut m = vec![(me, 0.75)];
             for (&e, _) in edges.iter().zip(sharp).filter(|(_, s)| **s > 0.0) {
-                m.push((level.other(e, v), 0.125));
+                m.push((end(e), 0.125));
             }
             m
         }
         Rule::Smooth => {
-            let faces = level.vertex_faces.get(v as usize);
             let interior = level.is_interior(v);
             if !interior || faces.len() != edges.len() || faces.len() < 2 {
-                return vec![(v, 1.0)];
+                return vec![(me, 1.0)];
             }
             let n = faces.len() as f64;
             match scheme {
                 Scheme::CatmullClark => {
-                    let mut m = vec![(v, (n - 2.0) / n)];
+                    let mut m = vec![(me, (n - 2.0) / n)];
                     let w = 1.0 / (n * n);
                     for &e in edges {
-                        m.push((level.other(e, v), w));
+                        m.push((end(e), w));
                     }
                     for &f in faces {
-                        m.extend(scaled(&face_point(f), w));
+                        m.extend(scaled(&face_point(level, f), w));
                     }
                     m
                 }
@@ -115,15 +121,105 @@ fn vertex_mask(
                         let ew = (0.625 - beta * beta) / n;
                         (1.0 - ew * n, ew)
                     };
-                    let mut m = vec![(v, vw)];
+                    let mut m = vec![(me, vw)];
                     for &e in edges {
-                        m.push((level.other(e, v), ew));
+                        m.push((end(e), ew));
                     }
                     m
                 }
             }
         }
     }
+}
+
+/// The child of edge `e`: the crease midpoint, the smooth mask, or a blend of the
+/// two for a crease decaying to smooth.
+pub(crate) fn edge_point(level: &Level, options: &Options, e: u32) -> Mask {
+    let scheme = options.scheme;
+    let [a, b] = level.edges[e as usize];
+    let s = level.edge_sharpness[e as usize];
+    let faces = level.edge_faces.get(e as usize);
+    // Every edge is some face's (levels are built from faces).
+    let Some(&f0) = faces.first() else { return Vec::new() };
+    let crease: Mask = vec![(level.corner_of(f0, a), 0.5), (level.corner_of(f0, b), 0.5)];
+    // Sharpness >= 1 is a full crease whatever the method; below 1 a uniform
+    // crease decays to smooth, a Chaikin one only when a child does.
+    let child_crease = s >= 1.0
+        || (options.crease_method == CreaseMethod::Chaikin && s > 0.0 && {
+            let at_a = child_edge_sharpness(options.crease_method, s, &level.incident_sharpness(a));
+            let at_b = child_edge_sharpness(options.crease_method, s, &level.incident_sharpness(b));
+            at_a > 0.0 && at_b > 0.0
+        });
+    if (s > 0.0 && child_crease) || faces.len() != 2 {
+        return crease;
+    }
+    let mut smooth: Mask = Vec::new();
+    match scheme {
+        Scheme::CatmullClark => {
+            let tri = |f: u32| level.face(f as usize).len() == 3;
+            let smooth_tris = options.triangle_rule == TriangleRule::Smooth && faces.iter().any(|&f| tri(f));
+            let (vw, fws) = if smooth_tris {
+                // `TRI_SUB_SMOOTH`: Hbr's weights for edges of triangles.
+                let fw: Vec<f64> = faces.iter().map(|&f| if tri(f) { 0.470 } else { 0.25 }).collect();
+                let mean = 0.5 * (fw[0] + fw[1]);
+                (0.5 * (1.0 - 2.0 * mean), [mean, mean])
+            } else {
+                (0.25, [0.25, 0.25])
+            };
+            smooth.extend(scaled(&crease, 2.0 * vw));
+            for (&f, fw) in faces.iter().zip(fws) {
+                smooth.extend(scaled(&face_point(level, f), fw));
+            }
+        }
+        Scheme::Loop => {
+            smooth.extend(scaled(&crease, 0.75));
+            for &f in faces {
+                let start = level.face_offsets[f as usize];
+                if let Some(k) = level.face(f as usize).iter().position(|&x| x != a && x != b) {
+                    smooth.push((start + k, 0.125));
+                }
+            }
+        }
+    }
+    if s > 0.0 {
+        // A crease decaying to smooth: blend by its sharpness.
+        let p = f64::from(s);
+        let mut m: Mask = scaled(&smooth, 1.0 - p).collect();
+        m.extend(scaled(&crease, p));
+        m
+    } else {
+        smooth
+    }
+}
+
+/// The child of vertex `v` (which has faces): its mask, and the child's vertex
+/// sharpness and edge sharpness (in `vertex_edges` order).
+pub(crate) struct VertexPoint {
+    pub mask: Mask,
+    pub sharpness: f32,
+    pub edges: Vec<f32>,
+}
+
+/// The child of vertex `v`: the mask of its rule, blended with the child's rule
+/// by the fractional weight where the rule changes with the decay.
+pub(crate) fn vertex_point(level: &Level, options: &Options, v: u32) -> VertexPoint {
+    let parent = level.incident_sharpness(v);
+    let pv = level.vertex_sharpness[v as usize];
+    let child: Vec<f32> = parent.iter().map(|&s| child_edge_sharpness(options.crease_method, s, &parent)).collect();
+    let cv = decrement(pv);
+    let prule = Level::rule(pv, &parent);
+    let mask = vertex_mask(level, options.scheme, v, prule, &parent);
+    let crule = Level::rule(cv, &child);
+    let mask = if crule == prule || prule == Rule::Smooth {
+        mask
+    } else {
+        let w = transition_weight(pv, cv, &parent, &child);
+        let cmask = vertex_mask(level, options.scheme, v, crule, &child);
+        let mut m: Mask = scaled(&mask, w).collect();
+        m.extend(scaled(&cmask, 1.0 - w));
+        m
+    };
+    VertexPoint { mask, sharpness: cv, edges: child }
 }
 
 /// Refines `level` once.
@@ -138,74 +234,20 @@ pub(crate) fn step(level: &Level, options: &Options) -> Step {
     let edge_base = if scheme == Scheme::CatmullClark { nf } else { 0 };
     let vert_base = edge_base + ne;
     let mut stencil = Stencil::new();
-
-    let face_point = |f: u32| -> Mask {
-        let verts = level.face(f as usize);
-        let w = 1.0 / verts.len() as f64;
-        verts.iter().map(|&v| (v, w)).collect()
+    let mut row: Vec<(u32, f64)> = Vec::new();
+    let mut push = |stencil: &mut Stencil, mask: &Mask| {
+        row.clear();
+        row.extend(mask.iter().map(|&(c, w)| (level.face_verts[c], w)));
+        stencil.push_row(&row);
     };
+
     if scheme == Scheme::CatmullClark {
         for f in 0..nf {
-            stencil.push_row(&face_point(f as u32));
+            push(&mut stencil, &face_point(level, f as u32));
         }
     }
-
-    // Edge points.
     for e in 0..ne {
-        let [a, b] = level.edges[e];
-        let s = level.edge_sharpness[e];
-        let faces = level.edge_faces.get(e);
-        let crease: Mask = vec![(a, 0.5), (b, 0.5)];
-        // Sharpness >= 1 is a full crease whatever the method; below 1 a uniform
-        // crease decays to smooth, a Chaikin one only when a child does.
-        let child_crease = s >= 1.0
-            || (options.crease_method == CreaseMethod::Chaikin && s > 0.0 && {
-                let at_a = child_edge_sharpness(options.crease_method, s, &level.incident_sharpness(a));
-                let at_b = child_edge_sharpness(options.crease_method, s, &level.incident_sharpness(b));
-                at_a > 0.0 && at_b > 0.0
-            });
-        if (s > 0.0 && child_crease) || faces.len() != 2 {
-            stencil.push_row(&crease);
-            continue;
-        }
-        let mut smooth: Mask = Vec::new();
-        match scheme {
-            Scheme::CatmullClark => {
-                let tri = |f: u32| level.face(f as usize).len() == 3;
-                let smooth_tris = options.triangle_rule == TriangleRule::Smooth && faces.iter().any(|&f| tri(f));
-                let (vw, fws) = if smooth_tris {
-                    // `TRI_SUB_SMOOTH`: Hbr's weights for edges of triangles.
-                    let fw: Vec<f64> = faces.iter().map(|&f| if tri(f) { 0.470 } else { 0.25 }).collect();
-                    let mean = 0.5 * (fw[0] + fw[1]);
-                    (0.5 * (1.0 - 2.0 * mean), [mean, mean])
-                } else {
-                    (0.25, [0.25, 0.25])
-                };
-                smooth.push((a, vw));
-                smooth.push((b, vw));
-                for (&f, fw) in faces.iter().zip(fws) {
-                    smooth.extend(scaled(&face_point(f), fw));
-                }
-            }
-            Scheme::Loop => {
-                smooth.push((a, 0.375));
-                smooth.push((b, 0.375));
-                for &f in faces {
-                    if let Some(&o) = level.face(f as usize).iter().find(|&&x| x != a && x != b) {
-                        smooth.push((o, 0.125));
-                    }
-                }
-            }
-        }
-        if s > 0.0 {
-            // A crease decaying to smooth: blend by its sharpness.
-            let p = f64::from(s);
-            let mut m: Mask = scaled(&smooth, 1.0 - p).collect();
-            m.extend(scaled(&crease, p));
-            stencil.push_row(&m);
-        } else {
-            stencil.push_row(&smooth);
-        }
+        push(&mut stencil, &edge_point(level, options, e as u32));
     }
 
     // Vertex points, and the child sharpness of every edge end.
@@ -214,26 +256,21 @@ pub(crate) fn step(level: &Level, options: &Options) -> Step {
     // `2 e + 1` at its second), then the edges inside each parent face.
     let mut half_sharpness = vec![0.0f32; 2 * ne];
     for v in 0..nv as u32 {
-        let parent = level.incident_sharpness(v);
-        let pv = level.vertex_sharpness[v as usize];
-        let child: Vec<f32> = parent.iter().map(|&s| child_edge_sharpness(options.crease_method, s, &parent)).collect();
-        let cv = decrement(pv);
-        child_vertex_sharpness[vert_base + v as usize] = cv;
-        for (&e, &s) in level.vertex_edges.get(v as usize).iter().zip(&child) {
+        let point = if level.vertex_faces.get(v as usize).is_empty() {
+            // A vertex of no face stays where it is.
+            let parent = level.incident_sharpness(v);
+            let edges = parent.iter().map(|&s| child_edge_sharpness(options.crease_method, s, &parent)).collect();
+            stencil.push_row(&[(v, 1.0)]);
+            VertexPoint { mask: Vec::new(), sharpness: decrement(level.vertex_sharpness[v as usize]), edges }
+        } else {
+            let point = vertex_point(level, options, v);
+            push(&mut stencil, &point.mask);
+            point
+        };
+        child_vertex_sharpness[vert_base + v as usize] = point.sharpness;
+        for (&e, &s) in level.vertex_edges.get(v as usize).iter().zip(&point.edges) {
             let half = 2 * e as usize + usize::from(level.edges[e as usize][0] != v);
             half_sharpness[half] = s;
-        }
-        let prule = Level::rule(pv, &parent);
-        let mask = vertex_mask(level, scheme, v, prule, &parent, &face_point);
-        let crule = Level::rule(cv, &child);
-        if crule == prule || prule == Rule::Smooth {
-            stencil.push_row(&mask);
-        } else {
-            let w = transition_weight(pv, cv, &parent, &child);
-            let cmask = vertex_mask(level, scheme, v, crule, &child, &face_point);
-            let mut m: Mask = scaled(&mask, w).collect();
-            m.extend(scaled(&cmask, 1.0 - w));
-            stencil.push_row(&m);
         }
     }
 

@@ -269,6 +269,20 @@ impl Level {
         self.face_offsets.windows(2).map(|w| (w[1] - w[0]) as u32).collect()
     }
 
+    /// The corner (index into `face_verts`) of vertex `v` in face `f`; the face's
+    /// first corner when `v` is not one of its vertices (callers pass incident pairs).
+    pub fn corner_of(&self, f: u32, v: u32) -> usize {
+        let start = self.face_offsets[f as usize];
+        start + self.face(f as usize).iter().position(|&x| x == v).unwrap_or(0)
+    }
+
+    /// The corner of vertex `v`, an end of edge `e`, in the edge's first face.
+    pub fn edge_corner(&self, e: u32, v: u32) -> usize {
+        // Every edge is some face's (levels are built from faces).
+        let f = self.edge_faces.get(e as usize).first().copied().unwrap_or(0);
+        self.corner_of(f, v)
+    }
+
     /// The other end of edge `e` from `v`.
     pub fn other(&self, e: u32, v: u32) -> u32 {
         let [a, b] = self.edges[e as usize];
