@@ -75,6 +75,7 @@
 //! assert_eq!(surface.triangles().len(), 6 * 16 * 2);
 //! ```
 
+mod fvar;
 mod limit;
 mod refine;
 mod stencil;
@@ -128,6 +129,29 @@ pub enum TriangleRule {
     Smooth,
 }
 
+/// USD `faceVaryingLinearInterpolation` (OpenSubdiv's `FVarLinearInterpolation`):
+/// where face-varying channels are kept linear rather than smooth, each rule
+/// adding constraints to the one before.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FVarLinear {
+    /// `none`: smooth everywhere, the channel's boundaries smooth creases.
+    None,
+    /// `cornersOnly`: values of a single face at a vertex are corners.
+    CornersOnly,
+    /// `cornersPlus1` (USD's default): also every value where three or more
+    /// regions of the channel meet, and both values of a vertex with two regions
+    /// where either holds an infinitely sharp or discontinuous edge.
+    #[default]
+    CornersPlus1,
+    /// `cornersPlus2`: also darts (a seam's interior end) and both values of a
+    /// vertex with two regions where either is a corner.
+    CornersPlus2,
+    /// `boundaries`: linear along every boundary of the channel and of the mesh.
+    Boundaries,
+    /// `all`: linear everywhere (bilinear inside every face).
+    All,
+}
+
 /// The options of a surface.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Options {
@@ -135,6 +159,8 @@ pub struct Options {
     pub boundary: Boundary,
     pub crease_method: CreaseMethod,
     pub triangle_rule: TriangleRule,
+    /// Applies to every face-varying channel of the cage.
+    pub fvar_linear: FVarLinear,
 }
 
 /// A crease edge between two control vertices.
@@ -156,6 +182,11 @@ pub struct Cage {
     pub creases: Vec<Crease>,
     /// (vertex, sharpness).
     pub corners: Vec<(u32, f32)>,
+    /// Face-varying channels: per channel, an index per face-vertex (entry of
+    /// `face_indices`) into the channel's values. Faces meeting at a vertex share
+    /// its value where their indices there agree; where they differ the channel
+    /// has a seam.
+    pub face_varying: Vec<Vec<u32>>,
 }
 
 /// A problem with a control mesh.
@@ -374,6 +405,46 @@ pub struct Surface {
     final_indices: Vec<u32>,
     /// Control vertex -> its first output vertex.
     control_outputs: Vec<Option<u32>>,
+    /// The cage's face-varying channels, refined alongside.
+    face_varying: Vec<FaceVarying>,
+}
+
+/// A face-varying channel refined with its [`Surface`]: the stencils from the
+/// channel's values to their limits on the finest level, and each output triangle's
+/// corners as indices into those limits (triangle `t` here is
+/// [`Surface::triangles`]`()[t]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FaceVarying {
+    /// The values gathered per (vertex, distinct index), then one stencil per level,
+    /// then the limit.
+    steps: Vec<Stencil>,
+    triangles: Vec<[u32; 3]>,
+}
+
+impl FaceVarying {
+    /// The channel's values (indexed by the cage's indices; missing ones count as
+    /// zero) at the limit of every finest-level value.
+    #[must_use]
+    pub fn values(&self, values: &[Vec3]) -> Vec<Vec3> {
+        let mut data: Vec<DVec3> = values.iter().map(|v| v.as_dvec3()).collect();
+        for step in &self.steps {
+            data = step.apply_f64(&data);
+        }
+        data.iter().map(|v| v.as_vec3()).collect()
+    }
+
+    /// Per output triangle, the indices of its corners' values in
+    /// [`FaceVarying::values`].
+    #[must_use]
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    /// The number of values [`FaceVarying::values`] returns.
+    #[must_use]
+    pub fn value_count(&self) -> usize {
+        self.steps.last().map_or(0, Stencil::rows)
+    }
 }
 
 impl Surface {
@@ -389,13 +460,48 @@ impl Surface {
             return Err(SurfaceError::Unsupported("Loop subdivision needs a mesh of triangles".into()));
         }
         let n0 = cage.vertex_count;
+        for (i, channel) in cage.face_varying.iter().enumerate() {
+            if channel.len() != cage.face_indices.len() {
+                return Err(invalid(
+                    "faceVarying indices",
+                    format!(
+                        "channel {i} has {} indices for {} face-vertices",
+                        channel.len(),
+                        cage.face_indices.len()
+                    ),
+                ));
+            }
+        }
+        let mode = fvar::Mode::new(options);
+        let mut channels: Vec<(fvar::FVarLevel, Vec<Stencil>)> = cage
+            .face_varying
+            .iter()
+            .map(|indices| {
+                let (base, gather) = fvar::FVarLevel::base(&level, indices, &mode);
+                (base, vec![gather])
+            })
+            .collect();
         let mut steps = Vec::with_capacity(usize::from(levels));
         for _ in 0..levels {
             let step = refine::step(&level, options);
+            for (channel, stencils) in &mut channels {
+                let (child, stencil) = channel.refine(&level, &step.child, options, &mode);
+                *channel = child;
+                stencils.push(stencil);
+            }
             steps.push(step.stencil);
             level = step.child;
         }
         level.compute_rings();
+        let face_varying = channels
+            .into_iter()
+            .map(|(channel, mut steps)| {
+                if levels > 0 {
+                    steps.push(channel.limit(&level, &mode));
+                }
+                FaceVarying { triangles: channel.triangles(&level), steps }
+            })
+            .collect();
         let (position, tangent1, tangent2, sectors) = if levels == 0 {
             let sectors = (0..level.vertex_count as u32)
                 .map(|v| {
@@ -488,8 +594,15 @@ impl Surface {
             final_indices: level.face_verts.clone(),
             vertex_faces: level.vertex_faces.clone(),
             control_outputs,
+            face_varying,
         };
         Ok(surface)
+    }
+
+    /// Face-varying channel `i` of the cage ([`Cage::face_varying`]), refined.
+    #[must_use]
+    pub fn face_varying(&self, i: usize) -> Option<&FaceVarying> {
+        self.face_varying.get(i)
     }
 
     /// Refinement levels.

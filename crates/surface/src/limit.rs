@@ -127,7 +127,6 @@ pub(crate) fn limit(level: &Level, scheme: Scheme) -> Limit {
     let mut sectors = Vec::with_capacity(level.vertex_count);
     for v in 0..level.vertex_count as u32 {
         let rule = limit_rule(level, scheme, v);
-        let edges = level.vertex_edges.get(v as usize);
         // Position.
         if level.vertex_faces.get(v as usize).is_empty() {
             position.push_row(&[(v, 1.0)]);
