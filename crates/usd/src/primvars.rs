@@ -157,14 +157,18 @@ impl Primvar {
 }
 
 /// A primvar of a subdivision surface, in the form its refinement carries: one
-/// value, one per control point (refined as the points are), or one per face of
-/// the cage (the surface's faces keep their control face's value; face-varying
-/// values are averaged per face).
+/// value, one per control point (refined as the points are), one per face of the
+/// cage (the surface's faces keep their control face's value), or one per
+/// face-vertex of the cage through an index (a face-varying channel, refined with
+/// the surface: faces share a value where their indices agree).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) enum Refinable {
     Constant(Vec3),
     PerPoint(Vec<Vec3>),
     PerFace(Vec<Vec3>),
+    /// `indices`: per face-vertex of the cage (its faces, in its winding), into
+    /// `values`.
+    FaceVarying { values: Vec<Vec3>, indices: Vec<u32> },
 }
 
 impl Primvar {
@@ -173,10 +177,17 @@ impl Primvar {
         Self { name, interpolation, values, indices: None }
     }
 
+    /// A primvar of `values` through `indices` (each in range: the caller's
+    /// refinement made them).
+    pub fn indexed(name: String, interpolation: Interpolation, values: Vec<Vec3>, indices: Vec<u32>) -> Self {
+        Self { name, interpolation, values, indices: Some(indices) }
+    }
+
     /// The values as a subdivision surface's refinement carries them, for a mesh of
     /// `points` points and faces of `counts` vertices (faces of fewer than three
-    /// left out, as the cage leaves them).
-    pub fn refinable(&self, counts: &[i64], points: usize) -> Refinable {
+    /// left out and, `left_handed`, every face's corners reversed, as the cage
+    /// leaves and winds them).
+    pub fn refinable(&self, counts: &[i64], points: usize, left_handed: bool) -> Refinable {
         let corner = |face: usize, face_vertex: usize, point: usize| Corner {
             face: face as u32,
             face_vertex: face_vertex as u32,
@@ -189,18 +200,28 @@ impl Primvar {
             }
             Interpolation::Uniform | Interpolation::FaceVarying => {
                 let mut per_face = Vec::with_capacity(counts.len());
+                let mut indices = Vec::new();
                 let mut start = 0usize;
                 for (f, &c) in counts.iter().enumerate() {
                     let c = usize::try_from(c).unwrap_or(0);
                     if c >= 3 {
-                        per_face.push(match self.interpolation {
-                            Interpolation::Uniform => self.value(corner(f, start, 0)),
-                            _ => (0..c).map(|k| self.value(corner(f, start + k, 0))).sum::<Vec3>() / c as f32,
-                        });
+                        if self.interpolation == Interpolation::Uniform {
+                            per_face.push(self.value(corner(f, start, 0)));
+                        } else {
+                            let index = |k: usize| self.value_index(corner(f, start + k, 0)) as u32;
+                            if left_handed {
+                                indices.extend((0..c).rev().map(index));
+                            } else {
+                                indices.extend((0..c).map(index));
+                            }
+                        }
                     }
                     start += c;
                 }
-                Refinable::PerFace(per_face)
+                match self.interpolation {
+                    Interpolation::Uniform => Refinable::PerFace(per_face),
+                    _ => Refinable::FaceVarying { values: self.values.clone(), indices },
+                }
             }
         }
     }

@@ -557,12 +557,12 @@ impl Reader<'_> {
                 _ => return Err(orientation.invalid("expected rightHanded or leftHanded")),
             },
         };
-        // A subdivision surface's refinement plugs in here: refined faceVertexCounts
-        // and faceVertexIndices (quads or triangles) and the refinement applied to
-        // every sample of `points` replace the control mesh's before triangulation;
-        // the corners then name refined faces and face-vertices, so uniform and
-        // faceVarying primvars (refined alike, as faceVaryingLinearInterpolation
-        // says) split points below exactly as they do on a polygon mesh.
+        // A subdivision surface is triangulated here as its control mesh; its
+        // primvars are carried through its refinement once the camera is known
+        // (subdivision::refine): per-point values by the points' stencils,
+        // faceVarying ones as face-varying channels refined with the surface (as
+        // faceVaryingLinearInterpolation says), uniform ones kept by the faces
+        // refined from their face.
         let (corners, degenerate) =
             triangulate(&counts_attr, &indices_attr, &counts, &indices, &holes, n, left_handed)?;
         let triangles: Vec<[u32; 3]> = corners.iter().map(|c| c.map(|k| k.point)).collect();
@@ -655,7 +655,7 @@ impl Reader<'_> {
         let mut deferred: subdivision::Primvars = if cage.is_some() {
             std::mem::take(&mut read)
                 .into_iter()
-                .map(|(input, primvar)| (input, primvar.name.clone(), primvar.refinable(&counts, n)))
+                .map(|(input, primvar)| (input, primvar.name.clone(), primvar.refinable(&counts, n, left_handed)))
                 .collect()
         } else {
             Vec::new()

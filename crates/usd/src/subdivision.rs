@@ -3,16 +3,23 @@
 //! corners, holes and boundary rule, and, once the camera is known, is refined
 //! ([`streak_surface::Surface`]) as finely as [`Dicing`] asks on screen and drawn as
 //! its limit surface with limit normals.
+//!
+//! Primvars follow the refinement: vertex and varying values by the points' limit
+//! stencils, faceVarying values as face-varying channels of the cage (one per
+//! distinct index list; an unindexed primvar's indices are its face-vertices, so
+//! every face is a region of its own) refined under
+//! `faceVaryingLinearInterpolation` and taken at their limit, and uniform values
+//! kept by the faces refined from their face.
 
 use crate::attr::{Attr, Ctx};
 use crate::primvars::{self, Corner, Interpolation, Primvar, Refinable};
-use crate::{Dicing, UsdError, values};
+use crate::{Dicing, UsdError, defaults, values};
 use glam::Vec3;
 use openusd::usd::Prim;
 use std::collections::HashMap;
 use std::sync::Arc;
 use streak_scene::{Input, PointSamples, Scene, VertexInput};
-use streak_surface::{Boundary, Cage, Options, Scheme, Surface, SurfaceError, TriangleRule};
+use streak_surface::{Boundary, Cage, FVarLinear, Options, Scheme, Surface, SurfaceError, TriangleRule};
 
 /// The most faces one mesh is refined to (about a million triangles), whatever the
 /// shading rate and `--dice-max` ask.
@@ -34,9 +41,15 @@ pub(crate) struct Pending {
     pub primvars: Primvars,
 }
 
-/// `faceVaryingLinearInterpolation` tokens (UsdGeomMesh); streak carries no
-/// face-varying primvars through refinement, so the value is checked, not used.
-const FACE_VARYING_TOKENS: &[&str] = &["none", "cornersOnly", "cornersPlus1", "cornersPlus2", "boundaries", "all"];
+/// `faceVaryingLinearInterpolation` tokens (UsdGeomMesh) and their rules.
+const FACE_VARYING_TOKENS: [(&str, FVarLinear); 6] = [
+    ("none", FVarLinear::None),
+    ("cornersOnly", FVarLinear::CornersOnly),
+    ("cornersPlus1", FVarLinear::CornersPlus1),
+    ("cornersPlus2", FVarLinear::CornersPlus2),
+    ("boundaries", FVarLinear::Boundaries),
+    ("all", FVarLinear::All),
+];
 
 /// The cage of a subdivision mesh: `counts` and `indices` as authored (already
 /// checked by the triangulation), faces of fewer than three vertices left out.
@@ -73,7 +86,9 @@ pub(crate) fn cage(
         "smooth" => TriangleRule::Smooth,
         _ => TriangleRule::CatmullClark,
     };
-    token("faceVaryingLinearInterpolation", "cornersPlus1", FACE_VARYING_TOKENS)?;
+    let names: Vec<&str> = FACE_VARYING_TOKENS.iter().map(|(t, _)| *t).collect();
+    let fvar = token("faceVaryingLinearInterpolation", defaults::mesh::FACE_VARYING_LINEAR_INTERPOLATION, &names)?;
+    let fvar_linear = FACE_VARYING_TOKENS.iter().find(|(t, _)| *t == fvar).map_or(FVarLinear::default(), |(_, r)| *r);
 
     let mut cage = Cage { vertex_count: point_count, ..Cage::default() };
     let mut face_of = Vec::with_capacity(counts.len());
@@ -114,7 +129,7 @@ pub(crate) fn cage(
         let sharpnesses = floats("cornerSharpnesses")?.unwrap_or_default();
         cage.set_usd_corners(&corner_indices, &sharpnesses).map_err(named)?;
     }
-    Ok((cage, Options { scheme, boundary, triangle_rule, ..Options::default() }))
+    Ok((cage, Options { scheme, boundary, triangle_rule, fvar_linear, ..Options::default() }))
 }
 
 /// Refinement levels for a mesh whose longest control edge is `edge_pixels` long
@@ -176,7 +191,7 @@ pub(crate) fn refine(
     // Instances of one prototype share their control points (one `Arc`): refined
     // alike, they share the refinement too.
     let mut shared: HashMap<(usize, u8), Refined> = HashMap::new();
-    for Pending { mesh, cage, options, primvars } in pending {
+    for Pending { mesh, mut cage, options, primvars } in pending {
         let Some(mesh) = scene.meshes.get_mut(mesh) else { continue };
         // The longest control edge on screen at the shading moment (an edge behind
         // the camera counts as at the near plane).
@@ -213,6 +228,19 @@ pub(crate) fn refine(
             (mesh.points, mesh.normals, mesh.triangles, mesh.inputs) =
                 (r.0.clone(), Some(r.1.clone()), r.2.clone(), r.3.clone());
             continue;
+        }
+        // One face-varying channel per distinct index list.
+        let mut channel_of = Vec::with_capacity(primvars.len());
+        for (_, _, values) in &primvars {
+            channel_of.push(match values {
+                Refinable::FaceVarying { indices, .. } => {
+                    Some(cage.face_varying.iter().position(|c| c == indices).unwrap_or_else(|| {
+                        cage.face_varying.push(indices.clone());
+                        cage.face_varying.len() - 1
+                    }))
+                }
+                _ => None,
+            });
         }
         let surface = match Surface::new(&cage, &options, levels) {
             Ok(s) => s,
@@ -258,30 +286,47 @@ pub(crate) fn refine(
             shared.insert(key, refined_of(mesh));
             continue;
         }
-        // Primvars: per-point values refined as the points are, per-face values kept
-        // by the faces refined from their face (splitting the vertices between faces
-        // of different values).
-        let Some(faces) = triangle_faces(&cage, &options, &surface) else {
-            warnings.push(format!("{}: primvars could not follow the refinement; drawing the control mesh", mesh.path));
-            continue;
+        // Primvars: per-point values at their limit as the points are, face-varying
+        // channels at theirs, per-face values kept by the faces refined from their
+        // face (splitting the vertices between corners of different values). A
+        // triangle corner's face-vertex is its place in the triangle list.
+        let faces = if primvars.iter().any(|(_, _, v)| matches!(v, Refinable::PerFace(_))) {
+            let Some(faces) = triangle_faces(&cage, &options, &surface) else {
+                warnings
+                    .push(format!("{}: primvars could not follow the refinement; drawing the control mesh", mesh.path));
+                continue;
+            };
+            faces
+        } else {
+            vec![0; surface.triangles().len()]
         };
         let corners: Vec<[Corner; 3]> = surface
             .triangles()
             .iter()
             .zip(&faces)
-            .map(|(t, &f)| t.map(|o| Corner { face: f, face_vertex: 0, point: o }))
-            .collect();
-        let carried: Vec<(Input, Primvar)> = primvars
-            .into_iter()
-            .map(|(input, name, values)| {
-                let primvar = match values {
-                    Refinable::Constant(v) => Primvar::new(name, Interpolation::Constant, vec![v]),
-                    Refinable::PerPoint(v) => Primvar::new(name, Interpolation::Vertex, surface.refine_values(&v)),
-                    Refinable::PerFace(v) => Primvar::new(name, Interpolation::Uniform, v),
-                };
-                (input, primvar)
+            .enumerate()
+            .map(|(t, (tri, &f))| {
+                std::array::from_fn(|k| Corner { face: f, face_vertex: (3 * t + k) as u32, point: tri[k] })
             })
             .collect();
+        let mut carried: Vec<(Input, Primvar)> = Vec::with_capacity(primvars.len());
+        for ((input, name, values), channel) in primvars.into_iter().zip(channel_of) {
+            let primvar = match values {
+                Refinable::Constant(v) => Primvar::new(name, Interpolation::Constant, vec![v]),
+                Refinable::PerPoint(v) => Primvar::new(name, Interpolation::Vertex, surface.limit_values(&v)),
+                Refinable::PerFace(v) => Primvar::new(name, Interpolation::Uniform, v),
+                Refinable::FaceVarying { values, .. } => {
+                    // Every face-varying primvar was given its channel above.
+                    let fvar = channel.and_then(|c| surface.face_varying(c)).ok_or_else(|| SurfaceRefineError {
+                        prim: mesh.path.clone(),
+                        message: format!("{name}: no face-varying channel"),
+                    })?;
+                    let indices = fvar.triangles().iter().flatten().copied().collect();
+                    Primvar::indexed(name, Interpolation::FaceVarying, fvar.values(&values), indices)
+                }
+            };
+            carried.push((input, primvar));
+        }
         let refs: Vec<&Primvar> = carried.iter().map(|(_, p)| p).collect();
         let split = primvars::split(&corners, surface.vertex_count(), &refs);
         let (points, normals) = match &split.points {

@@ -4,7 +4,7 @@
 
 use glam::Vec3;
 use std::path::PathBuf;
-use streak_scene::Mesh;
+use streak_scene::{Input, Mesh};
 use streak_usd::{Dicing, LoadOptions, Loaded, UsdError, load};
 
 /// A fresh directory under the system's temporary directory, removed on drop.
@@ -219,6 +219,54 @@ fn every_time_sample_is_refined_by_the_same_stencil() {
     assert_eq!(a.len(), b.len());
     // Affine stencils commute with the translation.
     assert!(a.iter().zip(b).all(|(a, b)| (*b - *a - Vec3::X).length() < 1e-6));
+}
+
+/// Each vertex's position and diffuse colour.
+fn colours(mesh: &Mesh) -> Vec<(Vec3, Vec3)> {
+    let input = mesh.inputs.iter().find(|i| i.input == Input::Diffuse).expect("a diffuse colour");
+    positions(mesh).into_iter().zip(input.values.iter().copied()).collect()
+}
+
+#[test]
+fn face_varying_colours_follow_the_refinement() {
+    let dir = TempDir::new("fvar");
+    // Unindexed: every face-vertex its own colour, so every face is a region of its
+    // own, its corners pinned (cornersPlus1): each face shows its four colours
+    // bilinearly, not one average.
+    let colour = |i: usize| Vec3::new(i as f32 / 23.0, (i % 4) as f32 / 3.0, (i % 3) as f32 / 2.0);
+    let list: Vec<String> = (0..24).map(|i| format!("({}, {}, {})", colour(i).x, colour(i).y, colour(i).z)).collect();
+    let primvar = format!("color3f[] primvars:displayColor = [{}] (interpolation = \"faceVarying\")", list.join(", "));
+    let Loaded { scene, .. } = open(&dir.stage("unindexed.usda", &cube(&primvar)), &with(3, [640, 480]));
+    let found = colours(&scene.meshes[0]);
+    // Point 7's limit, (0.25, 0.25, 0.25), is the third corner of faces 1, 3 and 5.
+    let mut at_corner: Vec<Vec3> =
+        found.iter().filter(|(p, _)| (*p - Vec3::splat(0.25)).length() < 1e-6).map(|(_, c)| *c).collect();
+    at_corner.sort_by(|a, b| a.x.total_cmp(&b.x));
+    assert_eq!(at_corner, vec![colour(6), colour(14), colour(22)]);
+    // The +z face's centre (the highest point) is the average of its corners.
+    let (_, centre) = found.iter().copied().max_by(|a, b| a.0.z.total_cmp(&b.0.z)).expect("points");
+    let mean = (4..8).map(colour).sum::<Vec3>() / 4.0;
+    assert!((centre - mean).length() < 1e-5, "{centre} != {mean}");
+    // Its colours vary across it (the points nearer +z than any other axis).
+    let top: Vec<Vec3> = found.iter().filter(|(p, _)| p.z >= p.x.abs().max(p.y.abs())).map(|(_, c)| *c).collect();
+    let spread = top.iter().map(|c| (*c - mean).length()).fold(0.0, f32::max);
+    assert!(spread > 0.3, "{spread}");
+
+    // Indexed by the points: the channel is the vertex topology, so the colours are
+    // those of vertex interpolation, and no vertex splits.
+    let per_point: Vec<String> = (0..8).map(|i| format!("({}, {}, {})", colour(i).x, colour(i).y, colour(i).z)).collect();
+    let face_varying = format!(
+        "color3f[] primvars:displayColor = [{}] (interpolation = \"faceVarying\")\n    int[] primvars:displayColor:indices = [0, 2, 3, 1, 4, 5, 7, 6, 0, 1, 5, 4, 2, 6, 7, 3, 0, 4, 6, 2, 1, 3, 7, 5]",
+        per_point.join(", ")
+    );
+    let vertex = format!("color3f[] primvars:displayColor = [{}] (interpolation = \"vertex\")", per_point.join(", "));
+    let Loaded { scene: fv, .. } = open(&dir.stage("indexed.usda", &cube(&face_varying)), &with(3, [640, 480]));
+    let Loaded { scene: v, .. } = open(&dir.stage("vertex.usda", &cube(&vertex)), &with(3, [640, 480]));
+    let (fv, v) = (colours(&fv.meshes[0]), colours(&v.meshes[0]));
+    assert_eq!(fv.len(), v.len(), "no seams");
+    for ((p, a), (q, b)) in fv.iter().zip(&v) {
+        assert!((*p - *q).length() < 1e-6 && (*a - *b).length() < 1e-5, "{p}: {a} vs {b}");
+    }
 }
 
 fn asset(relative: &str) -> Option<PathBuf> {

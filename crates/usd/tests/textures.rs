@@ -187,3 +187,55 @@ fn a_transform2d_moves_the_texture() {
     assert!(report.warnings.iter().all(|w| !w.contains("Transform2d")), "{:?}", report.warnings);
     assert_quadrants(quadrants(&render_rgb(&scene)), [Vec3::ONE, BLUE, RED, GREEN], "translated by half");
 }
+
+/// The card as a 2 x 2 grid of quads under `scheme`, with `st` faceVarying through
+/// indices: each face's corners index the values of their points, listed in reverse
+/// order of the points (so the indices are not the point indices), and
+/// `faceVaryingLinearInterpolation` `fvar`.
+fn grid_card(scheme: &str, fvar: &str) -> String {
+    let points: Vec<(f32, f32)> = (0..9).map(|i| (-2.0 + 2.0 * (i % 3) as f32, -1.5 + 1.5 * (i / 3) as f32)).collect();
+    let faces: Vec<[usize; 4]> = (0..4).map(|f| (f % 2, f / 2)).map(|(i, j)| [i + 3 * j, i + 1 + 3 * j, i + 4 + 3 * j, i + 3 + 3 * j]).collect();
+    let list = |items: Vec<String>| items.join(", ");
+    let st: Vec<String> =
+        points.iter().rev().map(|(x, y)| format!("({}, {})", (x + 2.0) / 4.0, (y + 1.5) / 3.0)).collect();
+    let indices: Vec<String> = faces.iter().flatten().map(|&p| (8 - p).to_string()).collect();
+    quad(&list(st), "")
+        .replace(
+            "point3f[] points = [(-2, -1.5, 0), (2, -1.5, 0), (2, 1.5, 0), (-2, 1.5, 0)]",
+            &format!("point3f[] points = [{}]", list(points.iter().map(|(x, y)| format!("({x}, {y}, 0)")).collect())),
+        )
+        .replace("int[] faceVertexCounts = [4]", "int[] faceVertexCounts = [4, 4, 4, 4]")
+        .replace(
+            "int[] faceVertexIndices = [0, 1, 2, 3]",
+            &format!(
+                "int[] faceVertexIndices = [{}]\n    int[] primvars:st:indices = [{}]\n    uniform token faceVaryingLinearInterpolation = \"{fvar}\"",
+                list(faces.iter().flatten().map(|p| p.to_string()).collect()),
+                list(indices)
+            ),
+        )
+        .replace("uniform token subdivisionScheme = \"none\"", &format!("uniform token subdivisionScheme = \"{scheme}\""))
+}
+
+fn psnr(a: &[Vec3], b: &[Vec3]) -> f32 {
+    let mse = a.iter().zip(b).map(|(x, y)| (*x - *y).length_squared() / 3.0).sum::<f32>() / a.len() as f32;
+    -10.0 * mse.max(1e-12).log10()
+}
+
+#[test]
+fn a_subdivided_card_keeps_its_texture_where_st_puts_it() {
+    let dir = Dir::new("subdivided");
+    let Loaded { scene, .. } = dir.0.load(&grid_card("none", "cornersPlus1"));
+    let flat = render_rgb(&scene);
+    assert_quadrants(quadrants(&flat), [BLUE, Vec3::ONE, GREEN, RED], "the control mesh");
+    // A planar grid refines to itself, and st matching its points is affine in
+    // them, so every rule puts every texel where the control mesh does.
+    for fvar in ["cornersPlus1", "none", "boundaries", "all"] {
+        let Loaded { scene, report } = dir.0.load(&grid_card("catmullClark", fvar));
+        assert!(report.warnings.iter().all(|w| w.contains("headlight")), "{:?}", report.warnings);
+        assert!(scene.meshes[0].triangles.len() > 8 * 16, "{fvar}: refined");
+        let smooth = render_rgb(&scene);
+        assert_quadrants(quadrants(&smooth), [BLUE, Vec3::ONE, GREEN, RED], fvar);
+        let db = psnr(&flat, &smooth);
+        assert!(db > 40.0, "{fvar}: {db} dB");
+    }
+}
