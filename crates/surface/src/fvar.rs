@@ -280,7 +280,8 @@ impl FVarLevel {
             }
         } else {
             // Runs of faces sharing a value; an interior ring starts where one begins.
-            let r = if ring.boundary { 0 } else { (0..n).find(|&i| sibling(i) != sibling((i + n - 1) % n)).unwrap_or(0) };
+            let r =
+                if ring.boundary { 0 } else { (0..n).find(|&i| sibling(i) != sibling((i + n - 1) % n)).unwrap_or(0) };
             for j in 0..n {
                 let i = (r + j) % n;
                 let s = sibling(i);
@@ -523,11 +524,12 @@ impl FVarLevel {
             };
             offsets[edge_base + e] + side
         };
+        let face_value = |f: usize| offsets[f];
         for f in 0..nf {
             let n = level.face(f).len();
             match scheme {
                 Scheme::CatmullClark => {
-                    let fp = offsets[f];
+                    let fp = face_value(f);
                     for i in 0..n {
                         let prev = (i + n - 1) % n;
                         face_values.extend([vertex_value(f, i), edge_value(f, i), fp, edge_value(f, prev)]);

@@ -10,8 +10,8 @@
 //! and the sharpness alone. So a [`Surface`] is built once from the topology, as
 //! sparse [`Stencil`] tables (one per level, and the limit masks on the finest),
 //! and [`Surface::evaluate`] applies them to any number of time samples of the
-//! points ([`Surface::limit_values`] to velocities, [`Surface::refine_values`] to
-//! per-vertex primvars).
+//! points ([`Surface::limit_values`] to velocities and per-vertex primvars,
+//! [`Surface::refine_values`] to values wanted at the finest level).
 //!
 //! # Rules (OpenSubdiv 3, `opensubdiv/sdc`)
 //!
@@ -46,6 +46,48 @@
 //!   sectors from the crease tangent masks, corner sectors from the fan of limit
 //!   points around them).
 //!
+//! # Face-varying channels
+//!
+//! A cage may carry face-varying channels ([`Cage::face_varying`]): an index per
+//! face-vertex, faces sharing a value where their indices at a vertex agree and
+//! meeting at a seam where they differ. Each channel is refined with the surface
+//! (OpenSubdiv's `Vtr::FVarLevel`, `Vtr::FVarRefinement` and `Far::PrimvarRefiner`,
+//! written anew), as one stencil per level and a limit stencil ([`FaceVarying`]),
+//! and gives every output triangle its corners' values, aligned with
+//! [`Surface::triangles`]:
+//!
+//! - Around a vertex where the channel is continuous (one value, no discontinuous
+//!   edge, not pinned by the rules below) the value follows the vertex's own masks,
+//!   creases, corners, their decay and the triangle rule included, reading values
+//!   where the masks read points; so a channel indexed like the vertices, without
+//!   seams, refines exactly as vertex data does.
+//! - Elsewhere each of the vertex's values (one per region of faces sharing it)
+//!   is a corner (stays put), a crease along the channel's boundary
+//!   (`3/4 v + 1/8 (a + b)`, limit `(a + 4 v + b) / 6`, `a` and `b` the values across
+//!   the region's two boundary edges), or semi-sharp (a corner while a semi-sharp
+//!   edge inside its region or the vertex is sharp, blended into the crease by the
+//!   fractional weight as it decays). A value is a corner when its region has one
+//!   face (every rule but `none`), holds an infinitely sharp or discontinuous edge
+//!   or is split in two, when the vertex is an infinitely sharp corner or not
+//!   manifold, and as [`FVarLinear`] adds: `cornersPlus1` where three or more
+//!   regions meet or, with two, where either holds an infinitely sharp or
+//!   discontinuous edge; `cornersPlus2` also at darts and where either of two is a
+//!   corner; `boundaries` and `all` on every boundary. With `edgeOnly` and `none`
+//!   boundaries, vertices of a single face are corners of the channel (not `none`).
+//! - Edge points on a discontinuous edge are the midpoints of each side's two
+//!   values; so are edge points on the boundary under `boundaries` and `all`, and
+//!   under `all` every face is refined bilinearly (face averages, midpoints, fixed
+//!   vertices).
+//!
+//! Values are taken at their limit, as positions are (OpenSubdiv's `limitFVar`;
+//! `all` has no limit step, bilinear refinement being its own limit), so a
+//! texture coordinate belongs to the limit point it is drawn at. Two
+//! simplifications, neither changing a value: boundary edges under `boundaries` and
+//! `all` are all kept linear (OpenSubdiv tags them from the vertices it has not
+//! already found discontinuous; the crease masks reproduce the linear values between
+//! pinned ones either way), and OpenSubdiv's face-varying patch tags (for its
+//! adaptive patches) are not kept, refinement being uniform here.
+//!
 //! # Why not a crate
 //!
 //! `opensubdiv-petite` builds OpenSubdiv with cmake and libclang, which breaks the
@@ -73,6 +115,18 @@
 //! assert!((positions[corner] - Vec3::splat(0.25)).length() < 1e-6);
 //! assert!(normals[corner].dot(Vec3::ONE.normalize()) > 0.9999);
 //! assert_eq!(surface.triangles().len(), 6 * 16 * 2);
+//!
+//! // A face-varying channel: each face its own unit square (indices 4 f .. 4 f + 4),
+//! // so every face is a region of its own with pinned corners: bilinear.
+//! let mut cage = cage;
+//! cage.face_varying = vec![(0..24).collect()];
+//! let square = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
+//! let st: Vec<Vec3> = (0..24).map(|i| square[i % 4]).collect();
+//! let surface = Surface::new(&cage, &Options::default(), 2).unwrap();
+//! let channel = surface.face_varying(0).unwrap();
+//! let values = channel.values(&st);
+//! assert_eq!(channel.triangles().len(), surface.triangles().len());
+//! assert!(values.iter().all(|v| v.max_element() <= 1.0 && v.min_element() >= 0.0));
 //! ```
 
 mod fvar;
@@ -464,11 +518,7 @@ impl Surface {
             if channel.len() != cage.face_indices.len() {
                 return Err(invalid(
                     "faceVarying indices",
-                    format!(
-                        "channel {i} has {} indices for {} face-vertices",
-                        channel.len(),
-                        cage.face_indices.len()
-                    ),
+                    format!("channel {i} has {} indices for {} face-vertices", channel.len(), cage.face_indices.len()),
                 ));
             }
         }

@@ -18,7 +18,8 @@ const MODES: [FVarLinear; 6] = [
 fn grid(n: u32) -> (Vec<Vec3>, Cage) {
     let points = (0..=n).flat_map(|j| (0..=n).map(move |i| Vec3::new(i as f32, j as f32, 0.0))).collect();
     let at = |i: u32, j: u32| i + (n + 1) * j;
-    let indices = (0..n).flat_map(|j| (0..n).flat_map(move |i| [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]));
+    let indices =
+        (0..n).flat_map(|j| (0..n).flat_map(move |i| [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)]));
     let indices: Vec<u32> = indices.collect();
     let cage = Cage::new(((n + 1) * (n + 1)) as usize, vec![4; (n * n) as usize], indices);
     (points, cage)
@@ -85,7 +86,8 @@ fn a_channel_matching_the_vertices_refines_as_vertex_data() {
     // the channel's topology the vertices', no rule finds a seam or a channel
     // boundary of its own (the open grid's boundary is the mesh's: `boundaries`
     // and `all` linearise it, the others do not).
-    let mut cube = Cage::new(8, vec![4; 6], vec![0, 2, 3, 1, 4, 5, 7, 6, 0, 1, 5, 4, 2, 6, 7, 3, 0, 4, 6, 2, 1, 3, 7, 5]);
+    let mut cube =
+        Cage::new(8, vec![4; 6], vec![0, 2, 3, 1, 4, 5, 7, 6, 0, 1, 5, 4, 2, 6, 7, 3, 0, 4, 6, 2, 1, 3, 7, 5]);
     cube.creases = vec![Crease { vertices: [0, 1], sharpness: 1.5 }, Crease { vertices: [1, 3], sharpness: 10.0 }];
     cube.corners = vec![(6, 2.5)];
     let cube_points: Vec<Vec3> =
@@ -93,7 +95,8 @@ fn a_channel_matching_the_vertices_refines_as_vertex_data() {
     let (grid_points, grid_cage) = grid(3);
     // Loop: a tetrahedron.
     let tet = Cage::new(4, vec![3; 4], vec![0, 1, 2, 0, 2, 3, 0, 3, 1, 1, 3, 2]);
-    let tet_points = vec![Vec3::new(1.0, 1.0, 1.0), Vec3::new(1.0, -1.0, -1.0), Vec3::new(-1.0, 1.0, -1.0), Vec3::ONE * -1.0];
+    let tet_points =
+        vec![Vec3::new(1.0, 1.0, 1.0), Vec3::new(1.0, -1.0, -1.0), Vec3::new(-1.0, 1.0, -1.0), Vec3::ONE * -1.0];
     let cases = [
         (cube, cube_points, Scheme::CatmullClark, &MODES[..5]),
         (grid_cage, grid_points, Scheme::CatmullClark, &MODES[..4]),
@@ -121,8 +124,7 @@ fn a_channel_matching_the_vertices_refines_as_vertex_data() {
 /// coordinates (indices 0..4 and 4..8): on their shared edge x = 1 the left face
 /// has s = 1, the right one s = 0.
 fn seam() -> (Vec<Vec3>, Cage, Vec<Vec3>) {
-    let points =
-        vec![Vec3::ZERO, Vec3::X, Vec3::X * 2.0, Vec3::Y, Vec3::new(1.0, 1.0, 0.0), Vec3::new(2.0, 1.0, 0.0)];
+    let points = vec![Vec3::ZERO, Vec3::X, Vec3::X * 2.0, Vec3::Y, Vec3::new(1.0, 1.0, 0.0), Vec3::new(2.0, 1.0, 0.0)];
     let mut cage = Cage::new(6, vec![4, 4], vec![0, 1, 4, 3, 1, 2, 5, 4]);
     cage.face_varying = vec![vec![0, 1, 2, 3, 4, 5, 6, 7]];
     let square = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
@@ -185,9 +187,8 @@ fn corners_plus1_pins_where_three_regions_meet_and_corners_only_does_not() {
     let faces: Vec<[u32; 4]> = (0..6).map(|i| [0, e(i), d(i), e(i + 1)]).collect();
     let mut cage = Cage::new(13, vec![4; 6], faces.concat());
     let region = |face: usize| (face / 2) as u32;
-    cage.face_varying = vec![
-        faces.iter().enumerate().flat_map(|(f, q)| q.iter().map(move |&p| region(f) * 13 + p)).collect(),
-    ];
+    cage.face_varying =
+        vec![faces.iter().enumerate().flat_map(|(f, q)| q.iter().map(move |&p| region(f) * 13 + p)).collect()];
     let values: Vec<Vec3> = (0..3).flat_map(|r| points.iter().map(move |&p| p + Vec3::X * 10.0 * r as f32)).collect();
     let at_center = |mode| {
         let s = surface(&cage, Scheme::CatmullClark, mode, 3);

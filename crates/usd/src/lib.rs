@@ -28,10 +28,13 @@
 //!   moment, at most [`Dicing::max_level`] levels and at most 2^19 faces (a
 //!   warning). The refinement is a fixed linear map of the control points, applied
 //!   to every time sample (and to velocities and accelerations). `bilinear` meshes
-//!   are drawn as their control mesh (a warning); `faceVaryingLinearInterpolation`
-//!   is checked but has no effect: primvars are carried through refinement per
-//!   point (refined as the points are) or per face (face-varying ones averaged per
-//!   face). A mesh the rules do not define (Loop on faces that are not
+//!   are drawn as their control mesh (a warning). Primvars are carried through the
+//!   refinement: vertex and varying ones by the points' stencils to their limit
+//!   (varying ones smooth, not bilinear), uniform ones by the faces refined from
+//!   their face, faceVarying ones as face-varying channels of the cage (their
+//!   `:indices` give the channel's topology; unindexed, every face-vertex is its
+//!   own value) refined under `faceVaryingLinearInterpolation` (all six rules,
+//!   OpenSubdiv's) and taken at their limit. A mesh the rules do not define (Loop on faces that are not
 //!   triangles, a face using a vertex twice) is drawn as its control mesh with a
 //!   warning.
 //!   The instance proxies of one prototype mesh share its control geometry in

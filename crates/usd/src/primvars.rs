@@ -168,7 +168,10 @@ pub(crate) enum Refinable {
     PerFace(Vec<Vec3>),
     /// `indices`: per face-vertex of the cage (its faces, in its winding), into
     /// `values`.
-    FaceVarying { values: Vec<Vec3>, indices: Vec<u32> },
+    FaceVarying {
+        values: Vec<Vec3>,
+        indices: Vec<u32>,
+    },
 }
 
 impl Primvar {

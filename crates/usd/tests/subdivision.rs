@@ -254,7 +254,8 @@ fn face_varying_colours_follow_the_refinement() {
 
     // Indexed by the points: the channel is the vertex topology, so the colours are
     // those of vertex interpolation, and no vertex splits.
-    let per_point: Vec<String> = (0..8).map(|i| format!("({}, {}, {})", colour(i).x, colour(i).y, colour(i).z)).collect();
+    let per_point: Vec<String> =
+        (0..8).map(|i| format!("({}, {}, {})", colour(i).x, colour(i).y, colour(i).z)).collect();
     let face_varying = format!(
         "color3f[] primvars:displayColor = [{}] (interpolation = \"faceVarying\")\n    int[] primvars:displayColor:indices = [0, 2, 3, 1, 4, 5, 7, 6, 0, 1, 5, 4, 2, 6, 7, 3, 0, 4, 6, 2, 1, 3, 7, 5]",
         per_point.join(", ")

@@ -194,7 +194,8 @@ fn a_transform2d_moves_the_texture() {
 /// `faceVaryingLinearInterpolation` `fvar`.
 fn grid_card(scheme: &str, fvar: &str) -> String {
     let points: Vec<(f32, f32)> = (0..9).map(|i| (-2.0 + 2.0 * (i % 3) as f32, -1.5 + 1.5 * (i / 3) as f32)).collect();
-    let faces: Vec<[usize; 4]> = (0..4).map(|f| (f % 2, f / 2)).map(|(i, j)| [i + 3 * j, i + 1 + 3 * j, i + 4 + 3 * j, i + 3 + 3 * j]).collect();
+    let faces: Vec<[usize; 4]> =
+        (0..4).map(|f| (f % 2, f / 2)).map(|(i, j)| [i + 3 * j, i + 1 + 3 * j, i + 4 + 3 * j, i + 3 + 3 * j]).collect();
     let list = |items: Vec<String>| items.join(", ");
     let st: Vec<String> =
         points.iter().rev().map(|(x, y)| format!("({}, {})", (x + 2.0) / 4.0, (y + 1.5) / 3.0)).collect();
