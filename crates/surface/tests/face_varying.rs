@@ -269,3 +269,39 @@ fn shared_indices_reproduce_constants_and_bad_lengths_are_errors() {
     short.face_varying = vec![vec![0; 7]];
     assert!(Surface::new(&short, &Options::default(), 1).is_err());
 }
+
+#[test]
+fn loop_seams_keep_every_face_its_own_values() {
+    // A tetrahedron whose every face-vertex has its own index: every face is a
+    // region of its own. Face f's corners hold the unit vectors plus 10 f (1, 1, 1),
+    // whose components sum to 1 + 30 f; refinement within a region is affine, so
+    // every value a triangle from face f shows keeps that sum, and no other face's
+    // value reaches it. Loop's triangles are refined from their face in order, 4^l
+    // per face.
+    let mut tet = Cage::new(4, vec![3; 4], vec![0, 1, 2, 0, 2, 3, 0, 3, 1, 1, 3, 2]);
+    tet.face_varying = vec![(0..12).collect()];
+    let values: Vec<Vec3> =
+        (0..12).map(|i| [Vec3::X, Vec3::Y, Vec3::Z][i % 3] + Vec3::splat(10.0 * (i / 3) as f32)).collect();
+    for mode in MODES {
+        let s = surface(&tet, Scheme::Loop, mode, 2);
+        let fvar = s.face_varying(0).expect("one channel");
+        let refined = fvar.values(&values);
+        for (t, f) in fvar.triangles().iter().enumerate() {
+            let face = t / 16;
+            for &v in f {
+                let sum = refined[v as usize].dot(Vec3::ONE);
+                assert!((sum - (1.0 + 30.0 * face as f32)).abs() < 1e-4, "{mode:?}: triangle {t}: {sum}");
+            }
+        }
+        // Every rule but `none` pins a lone face's corners: its authored values
+        // are among the refined ones.
+        // `none` makes them creases of the region's boundary, a closed B-spline
+        // through the three corners: limit (a + 4 v + b) / 6.
+        for (i, v) in values.iter().enumerate() {
+            let face = i / 3;
+            let (a, b) = (values[3 * face + (i + 1) % 3], values[3 * face + (i + 2) % 3]);
+            let expected = if mode == FVarLinear::None { (a + 4.0 * *v + b) / 6.0 } else { *v };
+            assert!(refined.iter().any(|r| (*r - expected).length() < 1e-5), "{mode:?}: {expected}");
+        }
+    }
+}

@@ -4,7 +4,7 @@
 use glam::Vec3;
 use proptest::prelude::*;
 use std::collections::HashMap;
-use streak_surface::{Boundary, Cage, Crease, CreaseMethod, Options, Scheme, Surface, TriangleRule};
+use streak_surface::{Boundary, Cage, Crease, CreaseMethod, FVarLinear, Options, Scheme, Surface, TriangleRule};
 
 /// Closed meshes: (points, counts, indices).
 fn closed(kind: usize, m: usize, n: usize) -> (Vec<Vec3>, Vec<u32>, Vec<u32>) {
@@ -161,19 +161,36 @@ proptest! {
         faces in proptest::collection::vec(proptest::collection::vec(0u32..10, 0..6), 0..8),
         levels in 0u8..3, scheme in any::<bool>(), boundary in 0usize..3, smooth_tris in any::<bool>(),
         creases in proptest::collection::vec((0u32..10, 0u32..10, -1.0f32..12.0), 0..4),
+        fvar in proptest::collection::vec(0u32..6, 48), fvar_linear in 0usize..6,
     ) {
         let counts: Vec<u32> = faces.iter().map(|f| f.len() as u32).collect();
         let indices: Vec<u32> = faces.concat();
         let mut cage = Cage::new(n, counts, indices);
         cage.creases = creases.iter().map(|&(a, b, s)| Crease { vertices: [a, b], sharpness: s }).collect();
         cage.corners = vec![(0, 2.0)];
+        // A face-varying channel of random indices (seams anywhere).
+        cage.face_varying = vec![fvar[..cage.face_indices.len()].to_vec()];
         let options = Options {
             scheme: if scheme { Scheme::Loop } else { Scheme::CatmullClark },
             boundary: [Boundary::None, Boundary::EdgeOnly, Boundary::EdgeAndCorner][boundary],
             triangle_rule: if smooth_tris { TriangleRule::Smooth } else { TriangleRule::CatmullClark },
+            fvar_linear: [
+                FVarLinear::None,
+                FVarLinear::CornersOnly,
+                FVarLinear::CornersPlus1,
+                FVarLinear::CornersPlus2,
+                FVarLinear::Boundaries,
+                FVarLinear::All,
+            ][fvar_linear],
             ..Options::default()
         };
         if let Ok(s) = Surface::new(&cage, &options, levels) {
+            // Affine stencils: a channel of one value everywhere stays that value.
+            let channel = s.face_varying(0).expect("the channel");
+            let values = channel.values(&[Vec3::splat(0.5); 6]);
+            prop_assert_eq!(channel.triangles().len(), s.triangles().len());
+            prop_assert!(channel.triangles().iter().flatten().all(|&i| (i as usize) < values.len()));
+            prop_assert!(values.iter().all(|v| (*v - Vec3::splat(0.5)).abs().max_element() < 1e-5));
             let points: Vec<Vec3> = (0..n).map(|i| Vec3::new(i as f32, (i * i) as f32, 1.0)).collect();
             let (p, nrm) = s.evaluate(&points);
             prop_assert!(p.iter().chain(&nrm).all(|q| q.is_finite()));
