@@ -10,8 +10,8 @@
 //! and the sharpness alone. So a [`Surface`] is built once from the topology, as
 //! sparse [`Stencil`] tables (one per level, and the limit masks on the finest),
 //! and [`Surface::evaluate`] applies them to any number of time samples of the
-//! points ([`Surface::limit_values`] to velocities, [`Surface::refine_values`] to
-//! per-vertex primvars).
+//! points ([`Surface::limit_values`] to velocities and per-vertex primvars,
+//! [`Surface::refine_values`] to values wanted at the finest level).
 //!
 //! # Rules (OpenSubdiv 3, `opensubdiv/sdc`)
 //!
@@ -46,6 +46,48 @@
 //!   sectors from the crease tangent masks, corner sectors from the fan of limit
 //!   points around them).
 //!
+//! # Face-varying channels
+//!
+//! A cage may carry face-varying channels ([`Cage::face_varying`]): an index per
+//! face-vertex, faces sharing a value where their indices at a vertex agree and
+//! meeting at a seam where they differ. Each channel is refined with the surface
+//! (OpenSubdiv's `Vtr::FVarLevel`, `Vtr::FVarRefinement` and `Far::PrimvarRefiner`,
+//! written anew), as one stencil per level and a limit stencil ([`FaceVarying`]),
+//! and gives every output triangle its corners' values, aligned with
+//! [`Surface::triangles`]:
+//!
+//! - Around a vertex where the channel is continuous (one value, no discontinuous
+//!   edge, not pinned by the rules below) the value follows the vertex's own masks,
+//!   creases, corners, their decay and the triangle rule included, reading values
+//!   where the masks read points; so a channel indexed like the vertices, without
+//!   seams, refines exactly as vertex data does.
+//! - Elsewhere each of the vertex's values (one per region of faces sharing it)
+//!   is a corner (stays put), a crease along the channel's boundary
+//!   (`3/4 v + 1/8 (a + b)`, limit `(a + 4 v + b) / 6`, `a` and `b` the values across
+//!   the region's two boundary edges), or semi-sharp (a corner while a semi-sharp
+//!   edge inside its region or the vertex is sharp, blended into the crease by the
+//!   fractional weight as it decays). A value is a corner when its region has one
+//!   face (every rule but `none`), holds an infinitely sharp or discontinuous edge
+//!   or is split in two, when the vertex is an infinitely sharp corner or not
+//!   manifold, and as [`FVarLinear`] adds: `cornersPlus1` where three or more
+//!   regions meet or, with two, where either holds an infinitely sharp or
+//!   discontinuous edge; `cornersPlus2` also at darts and where either of two is a
+//!   corner; `boundaries` and `all` on every boundary. With `edgeOnly` and `none`
+//!   boundaries, vertices of a single face are corners of the channel (not `none`).
+//! - Edge points on a discontinuous edge are the midpoints of each side's two
+//!   values; so are edge points on the boundary under `boundaries` and `all`, and
+//!   under `all` every face is refined bilinearly (face averages, midpoints, fixed
+//!   vertices).
+//!
+//! Values are taken at their limit, as positions are (OpenSubdiv's `limitFVar`;
+//! `all` has no limit step, bilinear refinement being its own limit), so a
+//! texture coordinate belongs to the limit point it is drawn at. Two
+//! simplifications, neither changing a value: boundary edges under `boundaries` and
+//! `all` are all kept linear (OpenSubdiv tags them from the vertices it has not
+//! already found discontinuous; the crease masks reproduce the linear values between
+//! pinned ones either way), and OpenSubdiv's face-varying patch tags (for its
+//! adaptive patches) are not kept, refinement being uniform here.
+//!
 //! # Why not a crate
 //!
 //! `opensubdiv-petite` builds OpenSubdiv with cmake and libclang, which breaks the
@@ -73,8 +115,21 @@
 //! assert!((positions[corner] - Vec3::splat(0.25)).length() < 1e-6);
 //! assert!(normals[corner].dot(Vec3::ONE.normalize()) > 0.9999);
 //! assert_eq!(surface.triangles().len(), 6 * 16 * 2);
+//!
+//! // A face-varying channel: each face its own unit square (indices 4 f .. 4 f + 4),
+//! // so every face is a region of its own with pinned corners: bilinear.
+//! let mut cage = cage;
+//! cage.face_varying = vec![(0..24).collect()];
+//! let square = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
+//! let st: Vec<Vec3> = (0..24).map(|i| square[i % 4]).collect();
+//! let surface = Surface::new(&cage, &Options::default(), 2).unwrap();
+//! let channel = surface.face_varying(0).unwrap();
+//! let values = channel.values(&st);
+//! assert_eq!(channel.triangles().len(), surface.triangles().len());
+//! assert!(values.iter().all(|v| v.max_element() <= 1.0 && v.min_element() >= 0.0));
 //! ```
 
+mod fvar;
 mod limit;
 mod refine;
 mod stencil;
@@ -128,6 +183,29 @@ pub enum TriangleRule {
     Smooth,
 }
 
+/// USD `faceVaryingLinearInterpolation` (OpenSubdiv's `FVarLinearInterpolation`):
+/// where face-varying channels are kept linear rather than smooth, each rule
+/// adding constraints to the one before.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FVarLinear {
+    /// `none`: smooth everywhere, the channel's boundaries smooth creases.
+    None,
+    /// `cornersOnly`: values of a single face at a vertex are corners.
+    CornersOnly,
+    /// `cornersPlus1` (USD's default): also every value where three or more
+    /// regions of the channel meet, and both values of a vertex with two regions
+    /// where either holds an infinitely sharp or discontinuous edge.
+    #[default]
+    CornersPlus1,
+    /// `cornersPlus2`: also darts (a seam's interior end) and both values of a
+    /// vertex with two regions where either is a corner.
+    CornersPlus2,
+    /// `boundaries`: linear along every boundary of the channel and of the mesh.
+    Boundaries,
+    /// `all`: linear everywhere (bilinear inside every face).
+    All,
+}
+
 /// The options of a surface.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Options {
@@ -135,6 +213,8 @@ pub struct Options {
     pub boundary: Boundary,
     pub crease_method: CreaseMethod,
     pub triangle_rule: TriangleRule,
+    /// Applies to every face-varying channel of the cage.
+    pub fvar_linear: FVarLinear,
 }
 
 /// A crease edge between two control vertices.
@@ -156,6 +236,11 @@ pub struct Cage {
     pub creases: Vec<Crease>,
     /// (vertex, sharpness).
     pub corners: Vec<(u32, f32)>,
+    /// Face-varying channels: per channel, an index per face-vertex (entry of
+    /// `face_indices`) into the channel's values. Faces meeting at a vertex share
+    /// its value where their indices there agree; where they differ the channel
+    /// has a seam.
+    pub face_varying: Vec<Vec<u32>>,
 }
 
 /// A problem with a control mesh.
@@ -374,6 +459,46 @@ pub struct Surface {
     final_indices: Vec<u32>,
     /// Control vertex -> its first output vertex.
     control_outputs: Vec<Option<u32>>,
+    /// The cage's face-varying channels, refined alongside.
+    face_varying: Vec<FaceVarying>,
+}
+
+/// A face-varying channel refined with its [`Surface`]: the stencils from the
+/// channel's values to their limits on the finest level, and each output triangle's
+/// corners as indices into those limits (triangle `t` here is
+/// [`Surface::triangles`]`()[t]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FaceVarying {
+    /// The values gathered per (vertex, distinct index), then one stencil per level,
+    /// then the limit.
+    steps: Vec<Stencil>,
+    triangles: Vec<[u32; 3]>,
+}
+
+impl FaceVarying {
+    /// The channel's values (indexed by the cage's indices; missing ones count as
+    /// zero) at the limit of every finest-level value.
+    #[must_use]
+    pub fn values(&self, values: &[Vec3]) -> Vec<Vec3> {
+        let mut data: Vec<DVec3> = values.iter().map(|v| v.as_dvec3()).collect();
+        for step in &self.steps {
+            data = step.apply_f64(&data);
+        }
+        data.iter().map(|v| v.as_vec3()).collect()
+    }
+
+    /// Per output triangle, the indices of its corners' values in
+    /// [`FaceVarying::values`].
+    #[must_use]
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    /// The number of values [`FaceVarying::values`] returns.
+    #[must_use]
+    pub fn value_count(&self) -> usize {
+        self.steps.last().map_or(0, Stencil::rows)
+    }
 }
 
 impl Surface {
@@ -389,13 +514,44 @@ impl Surface {
             return Err(SurfaceError::Unsupported("Loop subdivision needs a mesh of triangles".into()));
         }
         let n0 = cage.vertex_count;
+        for (i, channel) in cage.face_varying.iter().enumerate() {
+            if channel.len() != cage.face_indices.len() {
+                return Err(invalid(
+                    "faceVarying indices",
+                    format!("channel {i} has {} indices for {} face-vertices", channel.len(), cage.face_indices.len()),
+                ));
+            }
+        }
+        let mode = fvar::Mode::new(options);
+        let mut channels: Vec<(fvar::FVarLevel, Vec<Stencil>)> = cage
+            .face_varying
+            .iter()
+            .map(|indices| {
+                let (base, gather) = fvar::FVarLevel::base(&level, indices, &mode);
+                (base, vec![gather])
+            })
+            .collect();
         let mut steps = Vec::with_capacity(usize::from(levels));
         for _ in 0..levels {
             let step = refine::step(&level, options);
+            for (channel, stencils) in &mut channels {
+                let (child, stencil) = channel.refine(&level, &step.child, options, &mode);
+                *channel = child;
+                stencils.push(stencil);
+            }
             steps.push(step.stencil);
             level = step.child;
         }
         level.compute_rings();
+        let face_varying = channels
+            .into_iter()
+            .map(|(channel, mut steps)| {
+                if levels > 0 {
+                    steps.push(channel.limit(&level, &mode));
+                }
+                FaceVarying { triangles: channel.triangles(&level), steps }
+            })
+            .collect();
         let (position, tangent1, tangent2, sectors) = if levels == 0 {
             let sectors = (0..level.vertex_count as u32)
                 .map(|v| {
@@ -488,8 +644,15 @@ impl Surface {
             final_indices: level.face_verts.clone(),
             vertex_faces: level.vertex_faces.clone(),
             control_outputs,
+            face_varying,
         };
         Ok(surface)
+    }
+
+    /// Face-varying channel `i` of the cage ([`Cage::face_varying`]), refined.
+    #[must_use]
+    pub fn face_varying(&self, i: usize) -> Option<&FaceVarying> {
+        self.face_varying.get(i)
     }
 
     /// Refinement levels.
