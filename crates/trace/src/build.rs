@@ -1,7 +1,7 @@
 //! Binned SAH build of one time segment's tree over linear bounds, collapsed to
 //! eight-wide nodes.
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 /// An axis-aligned box; empty is `lo = +inf, hi = -inf`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -118,18 +118,74 @@ pub(crate) fn centroids(bounds: &[LinearBounds]) -> Vec<Vec3> {
 /// Builds over `ids` (reordered in place into leaf order); `start` is the offset
 /// of `ids` in the whole id array.
 pub(crate) fn build(prims: Prims<'_>, ids: &mut [u32], start: u32, depth: u32) -> Binary {
-    let n = ids.len();
-    let mut bounds = LinearBounds::EMPTY;
-    let mut centroids = Aabb::EMPTY;
-    for &id in ids.iter() {
-        bounds = bounds.union(prims.bounds[id as usize]);
-        centroids = centroids.grow(prims.centroid(id));
+    // The build reads each triangle's bounds and centroid at every level it passes:
+    // kept beside the id and moved with it, they are read in order, not gathered
+    // from all over the arrays (which, past the caches, was most of the time).
+    let mut records: Vec<Record> =
+        ids.iter().map(|&id| Record::new(prims.bounds[id as usize], prims.centroid(id), id)).collect();
+    let tree = build_records(&mut records, start, depth);
+    for (id, r) in ids.iter_mut().zip(&records) {
+        *id = r.id;
     }
+    tree
+}
+
+/// A triangle as the build moves it: its linear bounds, their centroid, its id,
+/// in SIMD lanes ([`Vec3A`]: a box union is two instructions).
+#[derive(Debug, Clone, Copy)]
+struct Record {
+    bounds: Bounds,
+    centroid: Vec3A,
+    id: u32,
+}
+
+impl Record {
+    fn new(b: LinearBounds, centroid: Vec3, id: u32) -> Self {
+        Self { bounds: Bounds::from(b), centroid: centroid.into(), id }
+    }
+}
+
+/// [`LinearBounds`] in SIMD lanes: start low and high, end low and high.
+#[derive(Debug, Clone, Copy)]
+struct Bounds([Vec3A; 4]);
+
+impl Bounds {
+    const EMPTY: Self = Self([Vec3A::INFINITY, Vec3A::NEG_INFINITY, Vec3A::INFINITY, Vec3A::NEG_INFINITY]);
+
+    #[inline]
+    fn union(self, o: Self) -> Self {
+        let [a, b, c, d] = self.0;
+        let [e, f, g, h] = o.0;
+        Self([a.min(e), b.max(f), c.min(g), d.max(h)])
+    }
+}
+
+impl From<LinearBounds> for Bounds {
+    fn from(b: LinearBounds) -> Self {
+        Self([b.start.lo.into(), b.start.hi.into(), b.end.lo.into(), b.end.hi.into()])
+    }
+}
+
+impl From<Bounds> for LinearBounds {
+    fn from(Bounds([a, b, c, d]): Bounds) -> Self {
+        Self { start: Aabb { lo: a.into(), hi: b.into() }, end: Aabb { lo: c.into(), hi: d.into() } }
+    }
+}
+
+fn build_records(records: &mut [Record], start: u32, depth: u32) -> Binary {
+    let n = records.len();
+    let (mut lanes, mut lo, mut hi) = (Bounds::EMPTY, Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+    for r in records.iter() {
+        lanes = lanes.union(r.bounds);
+        (lo, hi) = (lo.min(r.centroid), hi.max(r.centroid));
+    }
+    let bounds = LinearBounds::from(lanes);
+    let centroids = Aabb { lo: lo.into(), hi: hi.into() };
     let leaf = || Binary::Leaf { bounds, start, count: n as u32 };
     if n <= 1 {
         return leaf();
     }
-    let split = if depth < SAH_DEPTH { sah_split(prims, ids, centroids) } else { None };
+    let split = if depth < SAH_DEPTH { sah_split(records, centroids) } else { None };
     let mid = match split {
         Some((cost, axis, bin)) => {
             let leaf_cost = n as f64;
@@ -138,7 +194,7 @@ pub(crate) fn build(prims: Prims<'_>, ids: &mut [u32], start: u32, depth: u32) -
                 return leaf();
             }
             let (lo, scale) = bin_mapping(centroids, axis);
-            partition(ids, |id| bin_of(prims.centroid(id)[axis], lo, scale) <= bin)
+            partition(records, |r| bin_of(r.centroid[axis], lo, scale) <= bin)
         }
         None if n <= MAX_LEAF => return leaf(),
         None => {
@@ -146,16 +202,16 @@ pub(crate) fn build(prims: Prims<'_>, ids: &mut [u32], start: u32, depth: u32) -
             // the widest centroid axis.
             let axis = (centroids.hi - centroids.lo).max_position();
             let mid = n / 2;
-            ids.select_nth_unstable_by(mid, |&a, &b| prims.centroid(a)[axis].total_cmp(&prims.centroid(b)[axis]));
+            records.select_nth_unstable_by(mid, |a, b| a.centroid[axis].total_cmp(&b.centroid[axis]));
             mid
         }
     };
-    let (left, right) = ids.split_at_mut(mid);
+    let (left, right) = records.split_at_mut(mid);
     let right_start = start + mid as u32;
     let children = if n >= PARALLEL {
-        rayon::join(|| build(prims, left, start, depth + 1), || build(prims, right, right_start, depth + 1))
+        rayon::join(|| build_records(left, start, depth + 1), || build_records(right, right_start, depth + 1))
     } else {
-        (build(prims, left, start, depth + 1), build(prims, right, right_start, depth + 1))
+        (build_records(left, start, depth + 1), build_records(right, right_start, depth + 1))
     };
     Binary::Inner { bounds, children: Box::new([children.0, children.1]) }
 }
@@ -171,9 +227,46 @@ fn bin_of(c: f32, lo: f32, scale: f32) -> usize {
     (((c - lo) * scale) as usize).min(BINS - 1)
 }
 
+/// Bin counts and boxes along the three axes.
+struct Bins {
+    counts: [[usize; BINS]; 3],
+    boxes: [[Bounds; BINS]; 3],
+}
+
+impl Bins {
+    fn new() -> Self {
+        Self { counts: [[0; BINS]; 3], boxes: [[Bounds::EMPTY; BINS]; 3] }
+    }
+
+    fn add(&mut self, records: &[Record], mapping: &[Option<(f32, f32)>; 3]) {
+        for r in records {
+            for (axis, map) in mapping.iter().enumerate() {
+                if let Some((lo, scale)) = *map {
+                    let i = bin_of(r.centroid[axis], lo, scale);
+                    self.counts[axis][i] += 1;
+                    self.boxes[axis][i] = self.boxes[axis][i].union(r.bounds);
+                }
+            }
+        }
+    }
+
+    fn merge(mut self, o: &Self) -> Self {
+        for axis in 0..3 {
+            for i in 0..BINS {
+                self.counts[axis][i] += o.counts[axis][i];
+                self.boxes[axis][i] = self.boxes[axis][i].union(o.boxes[axis][i]);
+            }
+        }
+        self
+    }
+}
+
+/// Subsets at least this large are binned in parallel chunks of this size.
+const PARALLEL_BINNING: usize = 1 << 16;
+
 /// The cheapest binned split over all three axes, binned in one pass: (SAH cost,
 /// axis, last bin of the left side), or `None` when the centroids do not spread.
-fn sah_split(prims: Prims<'_>, ids: &[u32], centroids: Aabb) -> Option<(f64, usize, usize)> {
+fn sah_split(records: &[Record], centroids: Aabb) -> Option<(f64, usize, usize)> {
     let mapping: [Option<(f32, f32)>; 3] = std::array::from_fn(|axis| {
         let extent = centroids.hi[axis] - centroids.lo[axis];
         let (lo, scale) = bin_mapping(centroids, axis);
@@ -182,22 +275,26 @@ fn sah_split(prims: Prims<'_>, ids: &[u32], centroids: Aabb) -> Option<(f64, usi
     if mapping.iter().all(Option::is_none) {
         return None;
     }
-    let mut counts = [[0usize; BINS]; 3];
-    let mut boxes = [[LinearBounds::EMPTY; BINS]; 3];
-    for &id in ids {
-        let b = prims.bounds[id as usize];
-        let c = prims.centroid(id);
-        for axis in 0..3 {
-            if let Some((lo, scale)) = mapping[axis] {
-                let i = bin_of(c[axis], lo, scale);
-                counts[axis][i] += 1;
-                boxes[axis][i] = boxes[axis][i].union(b);
-            }
-        }
-    }
+    // Bins are sums, so chunks binned apart and merged give the same bins.
+    let bins = if records.len() >= 2 * PARALLEL_BINNING {
+        use rayon::prelude::*;
+        records
+            .par_chunks(PARALLEL_BINNING)
+            .map(|chunk| {
+                let mut b = Bins::new();
+                b.add(chunk, &mapping);
+                b
+            })
+            .reduce(Bins::new, |a, b| a.merge(&b))
+    } else {
+        let mut b = Bins::new();
+        b.add(records, &mapping);
+        b
+    };
     let mut best: Option<(f64, usize, usize)> = None;
     for axis in (0..3).filter(|&a| mapping[a].is_some()) {
-        let (counts, boxes) = (&counts[axis], &boxes[axis]);
+        let counts = &bins.counts[axis];
+        let boxes = bins.boxes[axis].map(LinearBounds::from);
         // Right-to-left sweep: the cost of everything right of each plane.
         let mut right_cost = [0.0f64; BINS];
         let (mut acc, mut count) = (LinearBounds::EMPTY, 0usize);
@@ -210,7 +307,7 @@ fn sah_split(prims: Prims<'_>, ids: &[u32], centroids: Aabb) -> Option<(f64, usi
         for i in 0..BINS - 1 {
             acc = acc.union(boxes[i]);
             count += counts[i];
-            if count == 0 || count == ids.len() {
+            if count == 0 || count == records.len() {
                 continue;
             }
             let cost = acc.area() * count as f64 + right_cost[i + 1];
@@ -222,12 +319,12 @@ fn sah_split(prims: Prims<'_>, ids: &[u32], centroids: Aabb) -> Option<(f64, usi
     best
 }
 
-/// Moves the ids for which `left` holds to the front; returns how many there are.
-fn partition(ids: &mut [u32], left: impl Fn(u32) -> bool) -> usize {
+/// Moves the records for which `left` holds to the front; returns how many there are.
+fn partition(records: &mut [Record], left: impl Fn(&Record) -> bool) -> usize {
     let mut i = 0;
-    for j in 0..ids.len() {
-        if left(ids[j]) {
-            ids.swap(i, j);
+    for j in 0..records.len() {
+        if left(&records[j]) {
+            records.swap(i, j);
             i += 1;
         }
     }

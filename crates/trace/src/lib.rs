@@ -31,7 +31,10 @@
 //! end boxes; Wald, "On fast Construction of SAH-based Bounding Volume
 //! Hierarchies", 2007) whose cost is the sum of the start and end boxes' areas, so
 //! a split is good over the whole segment. Areas are summed in double precision
-//! (huge coordinates must not overflow). The binary tree is then collapsed into
+//! (huge coordinates must not overflow). The build moves each triangle's bounds and
+//! centroid with its id (in SIMD lanes), so every level reads them in order, and
+//! bins subsets of more than 2^17 triangles in parallel chunks (bins are sums: the
+//! tree does not depend on the chunking). The binary tree is then collapsed into
 //! eight-wide nodes (each node keeps opening its child of largest area) whose child
 //! boxes are stored as structure-of-arrays planes, so one node visit tests eight
 //! boxes as two groups of four with SIMD `Vec4` arithmetic: fewer, larger nodes
