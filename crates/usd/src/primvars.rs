@@ -167,10 +167,13 @@ pub(crate) enum Refinable {
     PerPoint(Vec<Vec3>),
     PerFace(Vec<Vec3>),
     /// `indices`: per face-vertex of the cage (its faces, in its winding), into
-    /// `values`.
+    /// `values`. `linear`: interpolated bilinearly over the refined faces whatever
+    /// `faceVaryingLinearInterpolation` says (a varying primvar, whose `indices` are
+    /// the face-vertices' points).
     FaceVarying {
         values: Vec<Vec3>,
         indices: Vec<u32>,
+        linear: bool,
     },
 }
 
@@ -187,10 +190,10 @@ impl Primvar {
     }
 
     /// The values as a subdivision surface's refinement carries them, for a mesh of
-    /// `points` points and faces of `counts` vertices (faces of fewer than three
-    /// left out and, `left_handed`, every face's corners reversed, as the cage
-    /// leaves and winds them).
-    pub fn refinable(&self, counts: &[i64], points: usize, left_handed: bool) -> Refinable {
+    /// `points` points and faces of `counts` vertices (`face_indices`, as authored
+    /// and checked), faces of fewer than three left out and, `left_handed`, every
+    /// face's corners reversed, as the cage leaves and winds them.
+    pub fn refinable(&self, counts: &[i64], face_indices: &[i64], points: usize, left_handed: bool) -> Refinable {
         let corner = |face: usize, face_vertex: usize, point: usize| Corner {
             face: face as u32,
             face_vertex: face_vertex as u32,
@@ -198,8 +201,27 @@ impl Primvar {
         };
         match self.interpolation {
             Interpolation::Constant => Refinable::Constant(self.value(corner(0, 0, 0))),
-            Interpolation::Vertex | Interpolation::Varying => {
-                Refinable::PerPoint((0..points).map(|i| self.value(corner(0, 0, i))).collect())
+            Interpolation::Vertex => Refinable::PerPoint((0..points).map(|i| self.value(corner(0, 0, i))).collect()),
+            // Varying: bilinear over each face (UsdGeomPrimvar), so over the refined
+            // faces too: a linear face-varying channel whose indices are the points.
+            Interpolation::Varying => {
+                let mut indices = Vec::new();
+                let mut start = 0usize;
+                for &c in counts {
+                    let c = usize::try_from(c).unwrap_or(0);
+                    if c >= 3 {
+                        let face = face_indices.get(start..start + c).unwrap_or(&[]);
+                        let point = |&i: &i64| u32::try_from(i).unwrap_or(0).min(points.saturating_sub(1) as u32);
+                        if left_handed {
+                            indices.extend(face.iter().rev().map(point));
+                        } else {
+                            indices.extend(face.iter().map(point));
+                        }
+                    }
+                    start += c;
+                }
+                let values = (0..points).map(|i| self.value(corner(0, 0, i))).collect();
+                Refinable::FaceVarying { values, indices, linear: true }
             }
             Interpolation::Uniform | Interpolation::FaceVarying => {
                 let mut per_face = Vec::with_capacity(counts.len());
@@ -223,7 +245,7 @@ impl Primvar {
                 }
                 match self.interpolation {
                     Interpolation::Uniform => Refinable::PerFace(per_face),
-                    _ => Refinable::FaceVarying { values: self.values.clone(), indices },
+                    _ => Refinable::FaceVarying { values: self.values.clone(), indices, linear: false },
                 }
             }
         }

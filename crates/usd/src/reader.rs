@@ -655,7 +655,9 @@ impl Reader<'_> {
         let mut deferred: subdivision::Primvars = if cage.is_some() {
             std::mem::take(&mut read)
                 .into_iter()
-                .map(|(input, primvar)| (input, primvar.name.clone(), primvar.refinable(&counts, n, left_handed)))
+                .map(|(input, primvar)| {
+                    (input, primvar.name.clone(), primvar.refinable(&counts, &indices, n, left_handed))
+                })
                 .collect()
         } else {
             Vec::new()

@@ -4,12 +4,13 @@
 //! ([`streak_surface::Surface`]) as finely as [`Dicing`] asks on screen and drawn as
 //! its limit surface with limit normals.
 //!
-//! Primvars follow the refinement: vertex and varying values by the points' limit
-//! stencils, faceVarying values as face-varying channels of the cage (one per
-//! distinct index list; an unindexed primvar's indices are its face-vertices, so
-//! every face is a region of its own) refined under
-//! `faceVaryingLinearInterpolation` and taken at their limit, and uniform values
-//! kept by the faces refined from their face.
+//! Primvars follow the refinement: vertex values by the points' limit stencils,
+//! faceVarying values as face-varying channels of the cage (one per distinct index
+//! list; an unindexed primvar's indices are its face-vertices, so every face is a
+//! region of its own) refined under `faceVaryingLinearInterpolation` and taken at
+//! their limit, varying values bilinearly over each control face (a channel indexed
+//! by the points, refined under `all`), and uniform values kept by the faces refined
+//! from their face.
 
 use crate::attr::{Attr, Ctx};
 use crate::primvars::{self, Corner, Interpolation, Primvar, Refinable};
@@ -229,25 +230,45 @@ pub(crate) fn refine(
                 (r.0.clone(), Some(r.1.clone()), r.2.clone(), r.3.clone());
             continue;
         }
-        // One face-varying channel per distinct index list.
+        // One face-varying channel per distinct index list; varying primvars
+        // (bilinear) in channels of their own, refined under `all`: by the surface
+        // itself when no other channel needs the mesh's rule, else by a second
+        // refinement of the same topology (its triangles are the surface's).
+        let mut linear_cage = Cage { face_varying: Vec::new(), ..cage.clone() };
         let mut channel_of = Vec::with_capacity(primvars.len());
         for (_, _, values) in &primvars {
             channel_of.push(match values {
-                Refinable::FaceVarying { indices, .. } => {
-                    Some(cage.face_varying.iter().position(|c| c == indices).unwrap_or_else(|| {
-                        cage.face_varying.push(indices.clone());
-                        cage.face_varying.len() - 1
+                Refinable::FaceVarying { indices, linear, .. } => {
+                    let channels = if *linear { &mut linear_cage.face_varying } else { &mut cage.face_varying };
+                    Some(channels.iter().position(|c| c == indices).unwrap_or_else(|| {
+                        channels.push(indices.clone());
+                        channels.len() - 1
                     }))
                 }
                 _ => None,
             });
         }
-        let surface = match Surface::new(&cage, &options, levels) {
+        let only_linear = cage.face_varying.is_empty() && !linear_cage.face_varying.is_empty();
+        if only_linear {
+            cage.face_varying = std::mem::take(&mut linear_cage.face_varying);
+        }
+        let all = Options { fvar_linear: FVarLinear::All, ..options };
+        let surface = match Surface::new(&cage, if only_linear { &all } else { &options }, levels) {
             Ok(s) => s,
             Err(e) => {
                 warnings.push(format!("{}: {e}; drawing the control mesh", mesh.path));
                 continue;
             }
+        };
+        let linear_surface = match linear_cage.face_varying.is_empty() {
+            true => None,
+            false => match Surface::new(&linear_cage, &all, levels) {
+                Ok(s) => Some(s),
+                Err(e) => {
+                    warnings.push(format!("{}: {e}; drawing the control mesh", mesh.path));
+                    continue;
+                }
+            },
         };
         let points = &mesh.points;
         let times = points.times().to_vec();
@@ -315,9 +336,10 @@ pub(crate) fn refine(
                 Refinable::Constant(v) => Primvar::new(name, Interpolation::Constant, vec![v]),
                 Refinable::PerPoint(v) => Primvar::new(name, Interpolation::Vertex, surface.limit_values(&v)),
                 Refinable::PerFace(v) => Primvar::new(name, Interpolation::Uniform, v),
-                Refinable::FaceVarying { values, .. } => {
+                Refinable::FaceVarying { values, linear, .. } => {
                     // Every face-varying primvar was given its channel above.
-                    let fvar = channel.and_then(|c| surface.face_varying(c)).ok_or_else(|| SurfaceRefineError {
+                    let refined_by = if linear && !only_linear { linear_surface.as_ref() } else { Some(&surface) };
+                    let fvar = channel.and_then(|c| refined_by?.face_varying(c)).ok_or_else(|| SurfaceRefineError {
                         prim: mesh.path.clone(),
                         message: format!("{name}: no face-varying channel"),
                     })?;

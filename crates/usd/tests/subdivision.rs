@@ -268,6 +268,29 @@ fn face_varying_colours_follow_the_refinement() {
     for ((p, a), (q, b)) in fv.iter().zip(&v) {
         assert!((*p - *q).length() < 1e-6 && (*a - *b).length() < 1e-5, "{p}: {a} vs {b}");
     }
+
+    // Varying: bilinear over each control face (UsdGeomPrimvar), not smooth like
+    // vertex: a corner keeps its point's colour, a face's centre is the mean of its
+    // four, where vertex interpolation blends in the neighbours.
+    let varying = format!("color3f[] primvars:displayColor = [{}] (interpolation = \"varying\")", per_point.join(", "));
+    // Alone (the surface refines the channel under `all`), and beside a faceVarying
+    // primvar under the mesh's own rule (a second refinement does).
+    let opacity: Vec<String> = (0..24).map(|i| format!("{}", 0.5 + i as f32 / 48.0)).collect();
+    let both = format!(
+        "{varying}\n    float[] primvars:displayOpacity = [{}] (interpolation = \"faceVarying\")",
+        opacity.join(", ")
+    );
+    let mean = [4, 5, 6, 7].map(colour).iter().sum::<Vec3>() / 4.0;
+    for (name, primvars) in [("varying.usda", &varying), ("both.usda", &both)] {
+        let Loaded { scene: va, .. } = open(&dir.stage(name, &cube(primvars)), &with(3, [640, 480]));
+        let va = colours(&va.meshes[0]);
+        let at_7 = va.iter().find(|(p, _)| (*p - Vec3::splat(0.25)).length() < 1e-6).map(|(_, c)| *c);
+        assert!((at_7.expect("point 7") - colour(7)).length() < 1e-6, "{name}: point 7 keeps its colour");
+        let (_, centre) = va.iter().copied().max_by(|a, b| a.0.z.total_cmp(&b.0.z)).expect("points");
+        assert!((centre - mean).length() < 1e-5, "{name}: {centre} != {mean}");
+    }
+    let (_, smooth) = v.iter().copied().max_by(|a, b| a.0.z.total_cmp(&b.0.z)).expect("points");
+    assert!((smooth - mean).length() > 1e-3, "vertex interpolation differs at the centre: {smooth}");
 }
 
 fn asset(relative: &str) -> Option<PathBuf> {
