@@ -206,6 +206,12 @@ pub enum FVarLinear {
     All,
 }
 
+impl FVarLinear {
+    /// Every rule, from the smoothest to the most linear.
+    pub const ALL: [Self; 6] =
+        [Self::None, Self::CornersOnly, Self::CornersPlus1, Self::CornersPlus2, Self::Boundaries, Self::All];
+}
+
 /// The options of a surface.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Options {

@@ -5,14 +5,7 @@
 use glam::{Vec2, Vec3};
 use streak_surface::{Cage, Crease, FVarLinear, Options, Scheme, Surface};
 
-const MODES: [FVarLinear; 6] = [
-    FVarLinear::None,
-    FVarLinear::CornersOnly,
-    FVarLinear::CornersPlus1,
-    FVarLinear::CornersPlus2,
-    FVarLinear::Boundaries,
-    FVarLinear::All,
-];
+const MODES: [FVarLinear; 6] = FVarLinear::ALL;
 
 /// An `n` x `n` grid of unit quads in the xy plane: point `i + (n + 1) j` at (i, j).
 fn grid(n: u32) -> (Vec<Vec3>, Cage) {

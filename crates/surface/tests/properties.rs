@@ -174,14 +174,7 @@ proptest! {
             scheme: if scheme { Scheme::Loop } else { Scheme::CatmullClark },
             boundary: [Boundary::None, Boundary::EdgeOnly, Boundary::EdgeAndCorner][boundary],
             triangle_rule: if smooth_tris { TriangleRule::Smooth } else { TriangleRule::CatmullClark },
-            fvar_linear: [
-                FVarLinear::None,
-                FVarLinear::CornersOnly,
-                FVarLinear::CornersPlus1,
-                FVarLinear::CornersPlus2,
-                FVarLinear::Boundaries,
-                FVarLinear::All,
-            ][fvar_linear],
+            fvar_linear: FVarLinear::ALL[fvar_linear],
             ..Options::default()
         };
         if let Ok(s) = Surface::new(&cage, &options, levels) {
