@@ -48,6 +48,7 @@ fn lights(n: usize) -> Vec<Light> {
                     u: Vec3::X * 0.5,
                     v: Vec3::Y * 0.5,
                     radiance: Vec3::ONE,
+                    map: None,
                     normalize: true,
                     shadows: true,
                 },

@@ -203,6 +203,25 @@ impl SampleSet {
         visibility: &mut Visibility,
         tests_per_pixel: &mut [u32],
     ) -> u64 {
+        self.rasterize_mapped_where(setup, slice, triangle, to_triangle, None, visibility, tests_per_pixel)
+    }
+
+    /// [`Self::rasterize_mapped`], a hit nearer than the sample's current one kept
+    /// only where `coverage` (when given) accepts it, asked with the whole
+    /// triangle's barycentrics and the sample's opacity cutoff in [0, 1) (a hash of
+    /// seed, pixel and sample): cutouts and textured opacity, which the caller
+    /// evaluates. It applies on top of the setup's corner opacities.
+    #[expect(clippy::too_many_arguments, reason = "rasterize_mapped's arguments and the coverage test")]
+    pub fn rasterize_mapped_where(
+        &self,
+        setup: &TriangleSetup,
+        slice: Option<u32>,
+        triangle: u32,
+        to_triangle: Option<glam::Mat3>,
+        coverage: Option<&dyn Fn(Vec3, f32) -> bool>,
+        visibility: &mut Visibility,
+        tests_per_pixel: &mut [u32],
+    ) -> u64 {
         let r = self.region;
         let shift = crate::SUBPIXEL_BITS;
         // Pixels whose samples may lie in the fixed-point bounding box.
@@ -241,7 +260,10 @@ impl SampleSet {
                             Some(m) => *m * hit.barycentrics,
                             None => hit.barycentrics,
                         };
-                        if !crate::opaque_at(setup.opacity.as_ref(), b, self.cutoff[range.start + j]) {
+                        let cutoff = self.cutoff[range.start + j];
+                        if !crate::opaque_at(setup.opacity.as_ref(), b, cutoff)
+                            || coverage.is_some_and(|c| !c(b, cutoff))
+                        {
                             continue;
                         }
                         depth[j] = hit.depth;
@@ -264,6 +286,19 @@ impl SampleSet {
         &self,
         moving: &MovingTriangle,
         triangle: u32,
+        visibility: &mut Visibility,
+        tests_per_pixel: &mut [u32],
+    ) -> u64 {
+        self.rasterize_moving_where(moving, triangle, None, visibility, tests_per_pixel)
+    }
+
+    /// [`Self::rasterize_moving`] with a `coverage` test, as
+    /// [`Self::rasterize_mapped_where`].
+    pub fn rasterize_moving_where(
+        &self,
+        moving: &MovingTriangle,
+        triangle: u32,
+        coverage: Option<&dyn Fn(Vec3, f32) -> bool>,
         visibility: &mut Visibility,
         tests_per_pixel: &mut [u32],
     ) -> u64 {
@@ -335,6 +370,7 @@ impl SampleSet {
                     if let Some(hit) = moving.test(i64::from(self.x[i]), i64::from(self.y[i]), t)
                         && hit.depth < visibility.depth[i]
                         && crate::opaque_at(moving.opacity.as_ref(), hit.barycentrics, self.cutoff[i])
+                        && coverage.is_none_or(|c| c(hit.barycentrics, self.cutoff[i]))
                     {
                         visibility.depth[i] = hit.depth;
                         visibility.triangle[i] = triangle;

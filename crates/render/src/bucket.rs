@@ -126,11 +126,17 @@ fn render_bucket(
                 return samples.occluded(visibility, [lo.x, lo.y], [hi.x, hi.y], lo.z * (1.0 - 1e-5));
             }
             Step::Raster(instance) => {
+                // Cutouts and textured opacity: a test per hit (none for most meshes).
+                let coverage = prepared.triangle_coverage(candidates[local as usize]);
+                let test = coverage.as_ref().map(|c| move |b: Vec3, cutoff: f32| c.covers(b, cutoff));
+                let test = test.as_ref().map(|f| f as &dyn Fn(Vec3, f32) -> bool);
                 stats.sample_tests += match instance {
-                    Instance::Still(setup) => samples.rasterize_mapped(setup, None, local, None, visibility, tests),
-                    Instance::Moving(m) => samples.rasterize_moving(m, local, visibility, tests),
+                    Instance::Still(setup) => {
+                        samples.rasterize_mapped_where(setup, None, local, None, test, visibility, tests)
+                    }
+                    Instance::Moving(m) => samples.rasterize_moving_where(m, local, test, visibility, tests),
                     Instance::Piece(k, setup, map) => {
-                        samples.rasterize_mapped(setup, Some(*k), local, Some(*map), visibility, tests)
+                        samples.rasterize_mapped_where(setup, Some(*k), local, Some(*map), test, visibility, tests)
                     }
                 };
             }
@@ -434,8 +440,12 @@ pub(crate) fn for_each_instance(
 }
 
 /// The opacity at a triangle's corners, when its mesh gives one per vertex
-/// (`displayOpacity`, or a primvar a material's opacity reads); `None`: opaque.
+/// (`displayOpacity`, or a primvar a material's opacity reads); `None`: opaque, or
+/// decided by a coverage test instead ([`Prepared::triangle_coverage`]).
 fn corner_opacity(prepared: &Prepared<'_>, tri: Triangle) -> Option<[f32; 3]> {
+    if prepared.coverage.get(tri.mesh as usize).is_some_and(Option::is_some) {
+        return None;
+    }
     let mesh = &prepared.scene.meshes[tri.mesh as usize];
     let input = mesh.inputs.iter().find(|i| i.input == streak_shade::Input::Opacity)?;
     // Validated: one value per vertex.
@@ -454,6 +464,9 @@ struct Corners {
     t: Option<[Vec3; 3]>,
     /// Ribbons: the corners' places across the fibre.
     across: Option<[f32; 3]>,
+    /// Normal-mapped meshes: the corners' texture tangents (world space) and
+    /// bitangent signs.
+    st_tangents: Option<[Vec4; 3]>,
     inputs: Inputs,
 }
 
@@ -531,6 +544,10 @@ impl Corners {
             p: mix(&self.p, &other.p),
             n: self.n.as_ref().zip(other.n.as_ref()).map(|(a, b)| mix(a, b)),
             t: self.t.as_ref().zip(other.t.as_ref()).map(|(a, b)| mix(a, b)),
+            st_tangents: self
+                .st_tangents
+                .zip(other.st_tangents)
+                .map(|(a, b)| [a[0].lerp(b[0], f), a[1].lerp(b[1], f), a[2].lerp(b[2], f)]),
             across: self.across,
             inputs: self.inputs,
         }
@@ -543,7 +560,15 @@ fn corners(frame: &MeshFrame<'_>, vertices: [u32; 3]) -> Corners {
     let n = frame.normals.as_ref().map(|e| vertices.map(|v| frame.normal_from_object * e.eval(v as usize)));
     let t = frame.tangents.as_ref().map(|e| vertices.map(|v| world.transform_vector3(e.eval(v as usize))));
     let across = frame.across.map(|a| vertices.map(|v| a.get(v as usize).copied().unwrap_or(0.0)));
-    Corners { p, n, t, across, inputs: Inputs::new(frame, vertices) }
+    let st_tangents = frame.st_tangents.as_ref().map(|tangents| {
+        // A mirroring transform flips the bitangent's handedness.
+        let sign = if Mat3::from_mat4(world).determinant() < 0.0 { -1.0 } else { 1.0 };
+        vertices.map(|v| {
+            let t = tangents.get(v as usize).copied().unwrap_or(Vec4::ZERO);
+            world.transform_vector3(t.truncate()).extend(t.w * sign)
+        })
+    });
+    Corners { p, n, t, across, st_tangents, inputs: Inputs::new(frame, vertices) }
 }
 
 fn shading_point(eye: Vec3, c: &Corners, b: Vec3) -> ShadingPoint {
@@ -763,11 +788,19 @@ fn shade_points(
         };
         let varied = c.inputs.material(base, *b, textures, footprint);
         let m = varied.as_ref().unwrap_or(base);
+        let mut point = point;
+        if m.normal != Vec3::Z
+            && let Some(t) = &c.st_tangents
+        {
+            // A normal map, in the frame of the interpolated tangent.
+            let t = t[0] * b.x + t[1] * b.y + t[2] * b.z;
+            point.normal = streak_shade::normal_mapped(point.normal, t.truncate(), t.w, m.normal);
+        }
         let (key, sample) = keys(index);
         let strata = Strata { seed: prepared.seed, key, sample, count: prepared.light_samples };
         *o = match &prepared.shadows {
             Some(bvh) => {
-                let query = ShadowQuery { bvh, moment, ignore, normal: point.normal, rays };
+                let query = ShadowQuery { bvh, moment, ignore, normal: point.normal, rays, prepared };
                 shade_sampled(m, lights, &point, &query, &strata)
             }
             None => shade_sampled(m, lights, &point, &Unoccluded, &strata),

@@ -49,6 +49,7 @@
 //! ```
 
 mod bucket;
+mod coverage;
 mod prepare;
 mod shadow;
 mod stats;

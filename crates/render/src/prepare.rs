@@ -8,9 +8,10 @@
 //! (at most [`MAX_WORLD_SEGMENTS`] + 1 uniformly spaced moments), lerped likewise.
 
 use crate::RenderOptions;
-use glam::{Mat3, Mat4, Vec2, Vec3};
+use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
+use std::sync::Arc;
 use streak_raster::{BucketGrid, LinearVertex, Projection};
-use streak_scene::{Camera, Mesh, Scene};
+use streak_scene::{Camera, Input, Mesh, Scene};
 use streak_trajectory::PointEvaluator;
 
 /// One mesh at one moment.
@@ -23,6 +24,9 @@ pub(crate) struct MeshFrame<'s> {
     pub inputs: &'s [streak_scene::VertexInput],
     /// Ribbons: each vertex's place across the fibre, -1 to 1.
     pub across: Option<&'s [f32]>,
+    /// Normal-mapped meshes: each vertex's texture tangent and bitangent sign, in
+    /// object space ([`st_tangents`]).
+    pub st_tangents: Option<Arc<[Vec4]>>,
     pub world_from_object: Mat4,
     /// Inverse transpose of the upper 3x3, for normals.
     pub normal_from_object: Mat3,
@@ -32,7 +36,7 @@ pub(crate) struct MeshFrame<'s> {
 }
 
 impl<'s> MeshFrame<'s> {
-    fn new(mesh: &'s Mesh, camera: &Camera, frame: f64, camera_time: f64) -> Self {
+    fn new(mesh: &'s Mesh, st_tangents: Option<Arc<[Vec4]>>, camera: &Camera, frame: f64, camera_time: f64) -> Self {
         // `motion:blurScale` scales the prim's own motion about the frame.
         let time = frame + (camera_time - frame) * f64::from(mesh.blur_scale);
         let world_from_camera = camera.world_from_camera.eval(camera_time);
@@ -45,12 +49,42 @@ impl<'s> MeshFrame<'s> {
             tangents: mesh.tangents.as_ref().map(|t| t.evaluator(time)),
             inputs: &mesh.inputs,
             across: mesh.across.as_deref(),
+            st_tangents,
             world_from_object,
             normal_from_object,
             camera_from_object: world_from_camera.inverse() * world_from_object,
             eye: world_from_camera.transform_point3(Vec3::ZERO),
         }
     }
+}
+
+/// The per-vertex texture tangents of a mesh whose material has a normal map
+/// (UsdPreviewSurface `normal` from a texture, a primvar or a constant other than
+/// `(0, 0, 1)`) and that has `st`: MikkTSpace-like vertex tangents
+/// ([`streak_scene::vertex_tangents`]) of the object-space points and normals at
+/// the frame. They are computed once per frame and move with the object's
+/// transform; a deforming mesh keeps the frame's tangents, made orthogonal to the
+/// moving normal where it is shaded. Every triangle sharing a vertex sees the same
+/// tangent there, so the frame cache's shared vertex and edge nodes shade alike
+/// from whichever triangle asks, and regular samples interpolate the same frame.
+fn st_tangents(scene: &Scene, mesh: &Mesh) -> Option<Arc<[Vec4]>> {
+    let material = scene.materials.get(mesh.material)?;
+    let textures = scene.textures.get(mesh.material).map_or(&[][..], Vec::as_slice);
+    let mapped = material.normal != Vec3::Z
+        || textures.iter().any(|t| t.input == Input::Normal)
+        || mesh.inputs.iter().any(|i| i.input == Input::Normal);
+    if !mapped {
+        return None;
+    }
+    let st = mesh.inputs.iter().find(|i| i.input == Input::St)?;
+    let st: Vec<Vec2> = st.values.iter().map(|v| v.truncate()).collect();
+    let points = mesh.points.evaluator(scene.frame);
+    let p: Vec<Vec3> = (0..mesh.points.len()).map(|v| points.eval(v)).collect();
+    let normals = mesh.normals.as_ref().map(|n| {
+        let e = n.evaluator(scene.frame);
+        (0..n.len()).map(|v| e.eval(v)).collect::<Vec<Vec3>>()
+    });
+    Some(streak_scene::vertex_tangents(&p, normals.as_deref(), &mesh.triangles, &st).into())
 }
 
 /// A triangle of the scene: its mesh and the mesh's vertex indices.
@@ -135,6 +169,11 @@ pub(crate) struct Prepared<'s> {
     pub shading_footprint: Option<f32>,
     /// Segments per edge of a fixed level's subtriangles.
     pub fixed_segments: u32,
+    /// Per mesh, what decides its coverage beyond corner opacities (cutouts,
+    /// textured opacity); `None` for most.
+    pub coverage: Vec<Option<crate::coverage::MeshCoverage<'s>>>,
+    /// Whether any mesh is a cutout (then shadow rays test their crossings).
+    pub cutouts: bool,
 }
 
 impl<'s> Prepared<'s> {
@@ -159,21 +198,30 @@ impl<'s> Prepared<'s> {
         let keys = if motion { slices + 1 } else { 1 };
         let world_keys = if motion { slices.min(MAX_WORLD_SEGMENTS) + 1 } else { 1 };
         let camera_time = |u: f32| if motion { camera.shutter_time(scene.frame, f64::from(u)) } else { scene.frame };
-        let frames_at = |count: u32| -> Vec<Vec<MeshFrame<'s>>> {
+        let tangents: Vec<Option<Arc<[Vec4]>>> = scene.meshes.iter().map(|m| st_tangents(scene, m)).collect();
+        let frames_at = |count: u32, shading: bool| -> Vec<Vec<MeshFrame<'s>>> {
             scene
                 .meshes
                 .iter()
-                .map(|m| {
+                .zip(&tangents)
+                .map(|(m, t)| {
+                    let t = t.clone().filter(|_| shading);
                     (0..count)
-                        .map(|k| MeshFrame::new(m, &camera, scene.frame, camera_time(key_time(k, count))))
+                        .map(|k| MeshFrame::new(m, t.clone(), &camera, scene.frame, camera_time(key_time(k, count))))
                         .collect()
                 })
                 .collect()
         };
-        let frames = frames_at(keys);
-        let world_frames = frames_at(world_keys);
+        let frames = frames_at(keys, false);
+        let world_frames = frames_at(world_keys, true);
         let shade_time = camera_time(options.shade_time.fraction());
-        let shade_frames = scene.meshes.iter().map(|m| MeshFrame::new(m, &camera, scene.frame, shade_time)).collect();
+        let shade_frames = scene
+            .meshes
+            .iter()
+            .zip(&tangents)
+            .map(|(m, t)| MeshFrame::new(m, t.clone(), &camera, scene.frame, shade_time))
+            .collect();
+        let coverage = scene.meshes.iter().map(|m| crate::coverage::MeshCoverage::of(scene, m)).collect();
 
         let mut triangles = Vec::with_capacity(scene.triangle_count());
         let mut vertex_offset = Vec::with_capacity(scene.meshes.len());
@@ -213,7 +261,10 @@ impl<'s> Prepared<'s> {
             lights: scene.lights_at(&camera, camera_time(0.5)),
             shading_footprint: options.shading_rate,
             fixed_segments: options.level.segments().max(1),
+            cutouts: false,
+            coverage,
         };
+        prepared.cutouts = prepared.coverage.iter().flatten().any(|c| c.is_cutout());
         if !scene.light_motion.is_empty() && motion {
             let place = |t: f64| {
                 let mut lights = scene.lights.clone();
@@ -471,6 +522,23 @@ impl<'s> Prepared<'s> {
 
     /// Raster position and depth of vertex `v` of `mesh` at slice `k`, as rendered.
     #[inline]
+    /// The coverage test of triangle `global` (see [`crate::coverage`]), `None` when
+    /// its corner opacities decide. Its texture is looked up over about a pixel:
+    /// the triangle's `st` area per raster pixel at the shutter's start (0, the
+    /// finest level, where it is not on screen there).
+    pub fn triangle_coverage(&self, global: u32) -> Option<crate::coverage::TriangleCoverage<'s>> {
+        let tri = *self.triangles.get(global as usize)?;
+        let mesh = self.coverage.get(tri.mesh as usize)?.as_ref()?;
+        let footprint = mesh.st(tri.vertices).map_or(0.0, |st| {
+            let corners = tri.vertices.map(|v| self.position(tri.mesh as usize, v, 0));
+            let [Some(a), Some(b), Some(c)] = corners else { return 0.0 };
+            let pixels = (b - a).truncate().perp_dot((c - a).truncate()).abs();
+            let st_area = (st[1] - st[0]).perp_dot(st[2] - st[0]).abs();
+            if pixels > 0.0 && pixels.is_finite() { (st_area / pixels).sqrt() } else { 0.0 }
+        });
+        Some(mesh.triangle(tri.vertices, footprint))
+    }
+
     pub fn position(&self, mesh: usize, v: u32, k: u32) -> Option<Vec3> {
         if !self.linear[mesh] {
             return self.exact_position(mesh, v, k);

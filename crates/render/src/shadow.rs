@@ -94,7 +94,7 @@ impl ShadowBvh {
 }
 
 /// The renderer's [`streak_shade::Occlusion`] for one shading point.
-pub(crate) struct ShadowQuery<'a> {
+pub(crate) struct ShadowQuery<'a, 'p> {
     pub bvh: &'a ShadowBvh,
     pub moment: Moment,
     /// The triangle the point belongs to, when only it does (a shared node's rays
@@ -103,9 +103,11 @@ pub(crate) struct ShadowQuery<'a> {
     /// The point's shading normal: rays start off the surface on the light's side.
     pub normal: Vec3,
     pub rays: &'a RayCounter,
+    /// For cutouts: crossings where a cutout is absent do not block.
+    pub prepared: &'a Prepared<'p>,
 }
 
-impl streak_shade::Occlusion for ShadowQuery<'_> {
+impl streak_shade::Occlusion for ShadowQuery<'_, '_> {
     fn occluded(&self, origin: Vec3, direction: Vec3, distance: f32) -> bool {
         let clock = std::time::Instant::now();
         // A tree at one moment ignores the ray's time.
@@ -118,6 +120,9 @@ impl streak_shade::Occlusion for ShadowQuery<'_> {
         let side = if self.normal.dot(direction) < 0.0 { -self.normal } else { self.normal };
         let ray = Ray::new(origin + side * e, direction, e, distance - e, time);
         let hit = match self.ignore {
+            _ if self.prepared.cutouts => tree.occluded_where(&ray, |id, b| {
+                Some(id) != self.ignore && self.prepared.triangle_coverage(id).is_none_or(|c| c.blocks(b))
+            }),
             Some(tri) => tree.occluded_ignoring(&ray, tri),
             None => tree.occluded(&ray),
         };

@@ -50,6 +50,7 @@ fn normalize_keeps_a_lights_power_as_its_size_changes() {
         u: Vec3::X * half,
         v: Vec3::Y * half,
         radiance: Vec3::splat(100.0),
+        map: None,
         normalize,
         shadows: true,
     };

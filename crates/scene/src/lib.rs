@@ -20,7 +20,7 @@ mod curves;
 mod normals;
 
 pub use curves::{Basis, CurvePrimvar, Curves, Interpolation, MAX_STEPS, RibbonView, UNMEASURED_STEPS, Wrap};
-pub use normals::vertex_normals;
+pub use normals::{vertex_normals, vertex_tangents};
 pub use streak_raster::{ConformPolicy, Lens, Projection, ProjectionMode};
 pub use streak_shade::{Input, Light, Material, Model, TextureInput};
 pub use streak_trajectory::{AnimatedTransform, PointSamples};

@@ -25,3 +25,65 @@ pub fn vertex_normals(points: &PointSamples, triangles: &[[u32; 3]]) -> PointSam
     // Same times as `points`, which are already validated.
     PointSamples::new(points.times().to_vec(), samples).unwrap_or_else(|_| PointSamples::fixed(Vec::new()))
 }
+
+/// Per-vertex tangent frames of the texture coordinates `st` (one per point) for
+/// normal mapping, in the space of `points`: `xyz` the unit tangent along
+/// increasing `s`, orthogonal to the vertex normal (`normals`, or the area-weighted
+/// face normals without them), and `w` the bitangent's sign: the direction of
+/// increasing `t` is `w * normal x tangent`.
+///
+/// As MikkTSpace does, each triangle's `dp/ds` and `dp/dt` (from its positions and
+/// `st`) are normalized and summed at its corners weighted by the corner's angle,
+/// the sum projected onto the vertex's tangent plane. Unlike MikkTSpace, vertices
+/// are not split here: a seam in `st` must already be a seam in the points (which
+/// face-varying `st` gives: the USD reader splits the points it differs on).
+/// Triangles whose `st` are degenerate contribute nothing; a vertex with no
+/// tangent gets `xyz` zero (the renderer then leaves its normal unmapped).
+///
+/// ```
+/// use glam::{Vec2, Vec3};
+/// // A unit square in the XY plane, s along +X and t along +Y.
+/// let p = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
+/// let st = [Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y];
+/// let t = streak_scene::vertex_tangents(&p, None, &[[0, 1, 2], [0, 2, 3]], &st);
+/// assert!(t.iter().all(|t| (t.truncate() - Vec3::X).length() < 1e-6 && t.w == 1.0));
+/// ```
+#[must_use]
+pub fn vertex_tangents(
+    points: &[Vec3],
+    normals: Option<&[Vec3]>,
+    triangles: &[[u32; 3]],
+    st: &[glam::Vec2],
+) -> Vec<glam::Vec4> {
+    let n = points.len();
+    let (mut ts, mut bs, mut faces) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
+    for tri in triangles {
+        let [a, b, c] = tri.map(|i| i as usize);
+        if a >= n || b >= n || c >= n || a >= st.len() || b >= st.len() || c >= st.len() {
+            continue;
+        }
+        let (e1, e2) = (points[b] - points[a], points[c] - points[a]);
+        let face = e1.cross(e2);
+        let (d1, d2) = (st[b] - st[a], st[c] - st[a]);
+        let det = d1.perp_dot(d2);
+        let (dp_ds, dp_dt) = ((e1 * d2.y - e2 * d1.y) / det, (e2 * d1.x - e1 * d2.x) / det);
+        let frame = dp_ds.try_normalize().zip(dp_dt.try_normalize()).filter(|_| det.is_finite() && det != 0.0);
+        for (corner, (prev, next)) in [(a, (c, b)), (b, (a, c)), (c, (b, a))] {
+            faces[corner] += face;
+            let Some((t, bt)) = frame else { continue };
+            let u = (points[prev] - points[corner]).normalize_or_zero();
+            let v = (points[next] - points[corner]).normalize_or_zero();
+            let angle = u.dot(v).clamp(-1.0, 1.0).acos();
+            ts[corner] += t * angle;
+            bs[corner] += bt * angle;
+        }
+    }
+    (0..n)
+        .map(|i| {
+            let normal = normals.and_then(|ns| ns.get(i).copied()).unwrap_or(faces[i]).normalize_or(Vec3::Z);
+            let t = (ts[i] - normal * normal.dot(ts[i])).normalize_or_zero();
+            let sign = if normal.cross(t).dot(bs[i]) < 0.0 { -1.0 } else { 1.0 };
+            t.extend(sign)
+        })
+        .collect()
+}

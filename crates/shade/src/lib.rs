@@ -79,6 +79,15 @@ pub struct Material {
     /// `clearcoatRoughness`.
     pub clearcoat: f32,
     pub clearcoat_roughness: f32,
+    /// UsdPreviewSurface `normal`: the shading normal in the tangent space of the
+    /// surface's texture coordinates (x along increasing `s`, y along increasing
+    /// `t`, z the interpolated normal; [`normal_mapped`]). `(0, 0, 1)` leaves the
+    /// normal as it is; a normal map sets it per shading point ([`Input::Normal`]).
+    pub normal: Vec3,
+    /// UsdPreviewSurface `opacityThreshold`, in [0, 1]: above 0 the surface is a
+    /// cutout, present where its opacity is at least the threshold and absent
+    /// elsewhere (decided by the renderer's visibility, like `opacity`).
+    pub opacity_threshold: f32,
 }
 
 impl Default for Material {
@@ -92,6 +101,8 @@ impl Default for Material {
             emissive: Vec3::ZERO,
             clearcoat: 0.0,
             clearcoat_roughness: 0.01,
+            normal: Vec3::Z,
+            opacity_threshold: 0.0,
         }
     }
 }
@@ -118,6 +129,9 @@ pub enum Input {
     /// Texture coordinates (`st`, the first two components), which the material's
     /// [`TextureInput`]s read; not itself a material input.
     St,
+    /// `normal`: a tangent-space normal (a normal map, typically a texture scaled
+    /// by 2 and biased by -1), see [`Material::normal`].
+    Normal,
 }
 
 /// A material input read from a texture (UsdUVTexture): the texture looked up at the
@@ -164,6 +178,7 @@ impl Material {
                 Input::Emissive => m.emissive = v,
                 Input::Roughness => m.roughness = v.x.clamp(0.0, 1.0),
                 Input::Metallic => metallic = Some(v.x.clamp(0.0, 1.0)),
+                Input::Normal => m.normal = v,
                 Input::Opacity | Input::St => {}
             }
         }
@@ -174,12 +189,48 @@ impl Material {
         m
     }
 
+    /// Whether the material's visibility needs a test per sample beyond the corner
+    /// opacities: a cutout ([`Material::opacity_threshold`] above 0).
+    #[must_use]
+    pub fn is_cutout(&self) -> bool {
+        self.opacity_threshold > 0.0
+    }
+
+    /// Whether a sample of opacity `opacity` whose stochastic cutoff is `cutoff`
+    /// (uniform in [0, 1)) sees the surface: a cutout where the opacity is at least
+    /// the threshold, else where the opacity exceeds the cutoff (so that a share
+    /// `opacity` of the samples do).
+    #[must_use]
+    pub fn covers(&self, opacity: f32, cutoff: f32) -> bool {
+        if self.is_cutout() { opacity >= self.opacity_threshold } else { opacity > cutoff }
+    }
+
     /// Blinn-Phong exponent for the roughness (alpha = roughness^2, n = 2/alpha^2 - 2).
     #[must_use]
     pub fn specular_exponent(&self) -> f32 {
         let alpha = (self.roughness * self.roughness).clamp(1e-3, 1.0);
         (2.0 / (alpha * alpha) - 2.0).max(0.0)
     }
+}
+
+/// The shading normal that the tangent-space normal `mapped` (UsdPreviewSurface
+/// `normal`) gives at a point with unit normal `normal`, texture tangent `tangent`
+/// (the direction of increasing `s`) and bitangent sign `sign` (the direction of
+/// increasing `t` is `sign * normal x tangent`). The tangent is made orthogonal to
+/// the normal first (Gram-Schmidt), as MikkTSpace's consumers do; a tangent along
+/// the normal, or a zero `mapped`, leaves the normal unchanged.
+///
+/// ```
+/// use glam::Vec3;
+/// // A map tilting the normal 45 degrees towards +s.
+/// let n = streak_shade::normal_mapped(Vec3::Z, Vec3::X, 1.0, Vec3::new(1.0, 0.0, 1.0));
+/// assert!((n - Vec3::new(1.0, 0.0, 1.0).normalize()).length() < 1e-6);
+/// ```
+#[must_use]
+pub fn normal_mapped(normal: Vec3, tangent: Vec3, sign: f32, mapped: Vec3) -> Vec3 {
+    let Some(t) = (tangent - normal * normal.dot(tangent)).try_normalize() else { return normal };
+    let b = normal.cross(t) * if sign < 0.0 { -1.0 } else { 1.0 };
+    (t * mapped.x + b * mapped.y + normal * mapped.z).try_normalize().unwrap_or(normal)
 }
 
 /// Whether the way from a point towards a light is blocked: the renderer's shadow

@@ -13,6 +13,15 @@
 //!   what usdview's Storm does: `intensity` is the irradiance on a surface facing the
 //!   light, whatever the angle; the angle only spreads the directions it arrives from
 //!   (soft shadows).
+//! - A `RectLight`'s `texture:file` multiplies its radiance over its face. The
+//!   schema: "In the default position, a texture file's min coordinates should be
+//!   at (+X, +Y) and max coordinates at (-X, -Y)" (UsdLuxRectLight). streak reads
+//!   the min coordinates as the image's first pixel (top left) and the max as its
+//!   last (bottom right), so that the image appears upright and unmirrored to
+//!   someone the light faces (looking along +Z, +X is on their left) ([`RectMap`]).
+//!   The schema says nothing of filtering: texels are looked up nearest. Samples stay
+//!   uniform over the area, each weighted by its texel, so the irradiance is the
+//!   texture's mean times the untextured light's for a far receiver.
 //! - `enableColorTemperature` multiplies `color` by the colour of a black body at
 //!   `colorTemperature` kelvin, in linear Rec.709 with a luminance of 1
 //!   ([`blackbody`]).
@@ -23,7 +32,7 @@
 //! over stratified samples is the light's irradiance, occlusion included. Lights
 //! without extent (a distant light of angle 0, a point) need one sample.
 
-use crate::texture::Environment;
+use crate::texture::{Environment, RectMap};
 use glam::Vec3;
 use std::f32::consts::{PI, TAU};
 use std::sync::Arc;
@@ -42,8 +51,10 @@ pub enum Light {
     Sphere { position: Vec3, radius: f32, radiance: Vec3, normalize: bool, point: bool, shadows: bool },
     /// A one-sided parallelogram `center + x u + y v`, `x, y` in `[-1, 1]`, emitting
     /// towards `-(u x v)` (the light's -Z): UsdLux `RectLight` (`u`, `v`: half the
-    /// width and height along the light's X and Y, in world space).
-    Rect { center: Vec3, u: Vec3, v: Vec3, radiance: Vec3, normalize: bool, shadows: bool },
+    /// width and height along the light's X and Y, in world space). With a `map`
+    /// (`texture:file`) the radiance at `(x, y)` is `radiance` times the map there
+    /// ([`RectMap::eval`]: the image upright as seen from the lit side).
+    Rect { center: Vec3, u: Vec3, v: Vec3, radiance: Vec3, map: Option<Arc<RectMap>>, normalize: bool, shadows: bool },
     /// A one-sided ellipse `center + x u + y v`, `x^2 + y^2 <= 1`, emitting towards
     /// `-(u x v)`: UsdLux `DiskLight` (`u`, `v`: the radius along the light's X and Y).
     Disk { center: Vec3, u: Vec3, v: Vec3, radiance: Vec3, normalize: bool, shadows: bool },
@@ -112,6 +123,16 @@ impl Light {
     pub fn with_map(mut self, environment: Arc<Environment>) -> Self {
         if let Self::Dome { map, .. } = &mut self {
             *map = Some(environment);
+        }
+        self
+    }
+
+    /// The same rect light with the image `map` on its face (UsdLux `texture:file`;
+    /// other lights are unchanged).
+    #[must_use]
+    pub fn with_rect_map(mut self, image: Arc<RectMap>) -> Self {
+        if let Self::Rect { map, .. } = &mut self {
+            *map = Some(image);
         }
         self
     }
@@ -227,8 +248,8 @@ impl Light {
                 let scale = (a(Vec3::X).length() + a(Vec3::Y).length() + a(Vec3::Z).length()) / 3.0;
                 Self::Sphere { position: p(position), radius: radius * scale, radiance, normalize, point, shadows }
             }
-            Self::Rect { center, u, v, radiance, normalize, shadows } => {
-                Self::Rect { center: p(center), u: a(u), v: a(v), radiance, normalize, shadows }
+            Self::Rect { center, u, v, radiance, map, normalize, shadows } => {
+                Self::Rect { center: p(center), u: a(u), v: a(v), radiance, map, normalize, shadows }
             }
             Self::Disk { center, u, v, radiance, normalize, shadows } => {
                 Self::Disk { center: p(center), u: a(u), v: a(v), radiance, normalize, shadows }
@@ -259,8 +280,8 @@ impl Light {
             ) => Self::Sphere { position: l(p0, position), radius: s(r0, radius), radiance, normalize, point, shadows },
             (
                 Self::Rect { center: c0, u: u0, v: v0, .. },
-                Self::Rect { center, u, v, radiance, normalize, shadows },
-            ) => Self::Rect { center: l(c0, center), u: l(u0, u), v: l(v0, v), radiance, normalize, shadows },
+                Self::Rect { center, u, v, radiance, map, normalize, shadows },
+            ) => Self::Rect { center: l(c0, center), u: l(u0, u), v: l(v0, v), radiance, map, normalize, shadows },
             (
                 Self::Disk { center: c0, u: u0, v: v0, .. },
                 Self::Disk { center, u, v, radiance, normalize, shadows },
@@ -310,7 +331,13 @@ impl Light {
                     shadows,
                 })
             }
-            Self::Rect { center, u, v, radiance, normalize, shadows }
+            Self::Rect { center, u, v, radiance, map: Some(map), normalize, shadows } => {
+                // The whole face from its centre: the map by its mean.
+                let n = -u.cross(v).normalize_or_zero();
+                let radiance = self.surface_radiance(radiance * map.mean(), normalize);
+                toward_surface(p, center, n, self.area(), radiance, shadows)
+            }
+            Self::Rect { center, u, v, radiance, map: None, normalize, shadows }
             | Self::Disk { center, u, v, radiance, normalize, shadows } => {
                 let n = -u.cross(v).normalize_or_zero();
                 let radiance = self.surface_radiance(radiance, normalize);
@@ -373,9 +400,13 @@ impl Light {
                 let t = b - (b * b - dist2 + radius * radius).max(0.0).sqrt();
                 Some(Incident { direction: w, irradiance: radiance * (TAU * (1.0 - cos_max)), distance: t, shadows })
             }
-            Self::Rect { center, u: a, v: b, radiance, normalize, shadows } => {
-                let q = center + a * (2.0 * u[0] - 1.0) + b * (2.0 * u[1] - 1.0);
+            Self::Rect { center, u: a, v: b, radiance, map, normalize, shadows } => {
+                // Uniform over the face, the map's texel at the point scaling its
+                // radiance (so the mean over samples stays the face's integral).
+                let (x, y) = (2.0 * u[0] - 1.0, 2.0 * u[1] - 1.0);
+                let q = center + a * x + b * y;
                 let n = -a.cross(b).normalize_or_zero();
+                let radiance = map.map_or(radiance, |m| radiance * m.eval(x, y));
                 area_sample(p, q, n, self.area(), self.surface_radiance(radiance, normalize), shadows)
             }
             Self::Disk { center, u: a, v: b, radiance, normalize, shadows } => {
@@ -546,6 +577,16 @@ mod tests {
         sum / (count * count) as f32
     }
 
+    /// Irradiance on a surface at `p` with normal `n`, from sampling.
+    fn sampled_irradiance_at(light: &Light, p: Vec3, n: Vec3) -> f32 {
+        let count = 256;
+        let sum: f32 = grid(count)
+            .filter_map(|u| light.sample(p, Some(n), u))
+            .map(|i| i.irradiance.x * i.direction.dot(n).max(0.0))
+            .sum();
+        sum / (count * count) as f32
+    }
+
     #[test]
     fn sampling_a_sphere_gives_its_exact_irradiance() {
         // A surface facing a sphere of radius r at distance d receives pi L r^2 / d^2.
@@ -565,6 +606,7 @@ mod tests {
             u: Vec3::X * 0.1,
             v: Vec3::Y * 0.05,
             radiance: Vec3::splat(5.0),
+            map: None,
             normalize: false,
             shadows: true,
         };
@@ -584,8 +626,8 @@ mod tests {
             assert!(light.sample(Vec3::new(0.0, 0.0, 20.0), None, [0.3, 0.6]).is_none());
             // Normalized, the power does not depend on the size.
             let big = match light.clone() {
-                Light::Rect { center, u, v, radiance, normalize, shadows } => {
-                    Light::Rect { center, u: u * 2.0, v: v * 2.0, radiance, normalize, shadows }
+                Light::Rect { center, u, v, radiance, map, normalize, shadows } => {
+                    Light::Rect { center, u: u * 2.0, v: v * 2.0, radiance, map, normalize, shadows }
                 }
                 Light::Disk { center, u, v, radiance, normalize, shadows } => {
                     Light::Disk { center, u: u * 2.0, v: v * 2.0, radiance, normalize, shadows }
@@ -596,6 +638,54 @@ mod tests {
             let (es, eb) = (sampled_irradiance(&small, Vec3::Z), sampled_irradiance(&big, Vec3::Z));
             assert!((es / eb - 1.0).abs() < 5e-3, "{es} vs {eb}");
         }
+    }
+
+    #[test]
+    fn a_textured_rect_light_is_its_texture_mean_far_away_and_its_bright_half_lights_its_side() {
+        // The image's left column white, right column black: on the face, +X white.
+        let image = crate::texture::Image::new(2, 1, vec![Vec3::ONE, Vec3::ZERO]).expect("an image");
+        let map = Arc::new(RectMap::new(image));
+        assert_eq!(map.eval(0.5, 0.0), Vec3::ONE);
+        assert_eq!(map.eval(-0.5, 0.0), Vec3::ZERO);
+        let rect = |center: Vec3| Light::Rect {
+            center,
+            u: Vec3::X * 0.5,
+            v: Vec3::Y * 0.5,
+            radiance: Vec3::splat(2.0),
+            map: None,
+            normalize: false,
+            shadows: true,
+        };
+        // Far away: half of the plain light's irradiance, sampled and from the centre.
+        let far = Vec3::new(0.0, 0.0, 20.0);
+        let plain = sampled_irradiance(&rect(far), Vec3::Z);
+        let textured = rect(far).with_rect_map(map.clone());
+        assert!((sampled_irradiance(&textured, Vec3::Z) / plain - 0.5).abs() < 1e-3);
+        let one = textured.incident(Vec3::ZERO).expect("facing").irradiance.x;
+        assert!((one / rect(far).incident(Vec3::ZERO).expect("facing").irradiance.x - 0.5).abs() < 1e-6);
+        // Normalized by the area, the texture still halves it.
+        let e = sampled_irradiance(&textured.clone().normalized(true), Vec3::Z);
+        assert!((e / sampled_irradiance(&rect(far).normalized(true), Vec3::Z) - 0.5).abs() < 1e-3);
+        // Close by (1 unit above the receiver), a point under the white half, at
+        // +X, gets most of the light: the exact irradiance of the 0.5 x 1 white
+        // strip x in [0, 0.5], y in [-0.5, 0.5] at height 1 seen from (0.25, 0, 0).
+        let near = rect(Vec3::new(0.0, 0.0, 1.0)).with_rect_map(map);
+        let bright = sampled_irradiance_at(&near, Vec3::new(0.25, 0.0, 0.0), Vec3::Z);
+        let dark = sampled_irradiance_at(&near, Vec3::new(-0.25, 0.0, 0.0), Vec3::Z);
+        // The form factor from a point to a parallel a x b rectangle at height 1
+        // with a corner straight above it; E = pi L F. From (0.25, 0, 0) the white
+        // strip spans [-0.25, 0.25] x [-0.5, 0.5] around the point: four such corners.
+        let corner = |a: f32, b: f32| {
+            let (ra, rb) = ((a * a + 1.0).sqrt(), (b * b + 1.0).sqrt());
+            (a / ra * (b / ra).atan() + b / rb * (a / rb).atan()) / (2.0 * PI)
+        };
+        let expected = PI * 2.0 * 4.0 * corner(0.25, 0.5);
+        assert!((bright / expected - 1.0).abs() < 5e-3, "{bright} vs {expected}");
+        // From (-0.25, 0, 0) the strip spans [0.25, 0.75] x [-0.5, 0.5]: two
+        // corners of 0.75 less two of 0.25.
+        let expected = PI * 2.0 * 2.0 * (corner(0.75, 0.5) - corner(0.25, 0.5));
+        assert!((dark / expected - 1.0).abs() < 5e-3, "{dark} vs {expected}");
+        assert!(bright > 1.4 * dark, "{bright} vs {dark}");
     }
 
     #[test]

@@ -37,6 +37,47 @@ impl Image {
     }
 }
 
+/// The image on a `RectLight`'s face (UsdLux `texture:file`), with its mean (the
+/// whole face seen as one direction).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RectMap {
+    image: Image,
+    mean: Vec3,
+}
+
+impl RectMap {
+    #[must_use]
+    pub fn new(image: Image) -> Self {
+        let sum: Vec3 = image.texels.iter().copied().sum();
+        let mean = sum / image.texels.len().max(1) as f32;
+        Self { image, mean }
+    }
+
+    #[must_use]
+    pub fn image(&self) -> &Image {
+        &self.image
+    }
+
+    /// The mean of the texels (each covers the same area of the face).
+    #[must_use]
+    pub fn mean(&self) -> Vec3 {
+        self.mean
+    }
+
+    /// The texel (nearest) at `(x, y)` of the face, both in `[-1, 1]` along the
+    /// light's X and Y: the image's top-left corner at `(+1, +1)`, its bottom-right
+    /// at `(-1, -1)` (UsdLuxRectLight: "a texture file's min coordinates should be at
+    /// (+X, +Y) and max coordinates at (-X, -Y)").
+    #[must_use]
+    pub fn eval(&self, x: f32, y: f32) -> Vec3 {
+        let (w, h) = (self.image.width as f32, self.image.height as f32);
+        let column = ((1.0 - x) * 0.5 * w).floor();
+        let row = ((1.0 - y) * 0.5 * h).floor();
+        // Clamped into the image (`texel` clamps; NaN becomes column 0).
+        self.image.texel(column as i64, row as i64)
+    }
+}
+
 /// A `DomeLight`'s lat-long environment, importance-sampled by texel power.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Environment {

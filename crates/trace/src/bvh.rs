@@ -145,24 +145,33 @@ impl Bvh {
     /// `t_min < t < t_max`.
     #[must_use]
     pub fn occluded(&self, ray: &Ray) -> bool {
-        self.query::<true>(ray, |_| true).is_some()
+        self.query::<true>(ray, |_, _| true).is_some()
     }
 
     /// [`occluded`](Self::occluded), not counting triangle `triangle`.
     #[must_use]
     pub fn occluded_ignoring(&self, ray: &Ray, triangle: u32) -> bool {
-        self.query::<true>(ray, |id| id != triangle).is_some()
+        self.query::<true>(ray, |id, _| id != triangle).is_some()
+    }
+
+    /// [`occluded`](Self::occluded), counting only the crossings that `blocks`
+    /// accepts: it is asked with the triangle id and the crossing's barycentrics
+    /// (of the triangle's vertices 0, 1, 2), and may be asked about any crossing in
+    /// the ray's interval, in no particular order (an any-hit filter: cutouts).
+    #[must_use]
+    pub fn occluded_where(&self, ray: &Ray, blocks: impl Fn(u32, Vec3) -> bool) -> bool {
+        self.query::<true>(ray, |id, c: &Crossing| blocks(id, c.barycentrics())).is_some()
     }
 
     /// The nearest crossing with `t_min < t < t_max`, against the triangles as they
     /// are at `ray.time`.
     #[must_use]
     pub fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
-        let (triangle, c) = self.query::<false>(ray, |_| true)?;
+        let (triangle, c) = self.query::<false>(ray, |_, _| true)?;
         Some(Hit { t: c.t, triangle, barycentrics: c.barycentrics() })
     }
 
-    fn query<const ANY: bool>(&self, ray: &Ray, accept: impl Fn(u32) -> bool) -> Option<(u32, Crossing)> {
+    fn query<const ANY: bool>(&self, ray: &Ray, accept: impl Fn(u32, &Crossing) -> bool) -> Option<(u32, Crossing)> {
         if ray.t_min.partial_cmp(&ray.t_max) != Some(std::cmp::Ordering::Less) {
             return None;
         }
@@ -175,7 +184,7 @@ impl Bvh {
                     t.root,
                     |n| (n.planes, n.children),
                     t.leaves.as_slice(),
-                    |s| t.ids.get(s).is_some_and(|&id| accept(id)),
+                    |s, c| t.ids.get(s).is_some_and(|&id| accept(id, c)),
                     &mut q,
                 );
                 slot.and_then(|(s, c)| Some((*t.ids.get(s)?, c)))
@@ -194,7 +203,7 @@ impl Bvh {
                         )
                     },
                     &Lerped { packets: &t.leaves, f: f4 },
-                    |s| t.ids.get(s).is_some_and(|&id| accept(id)),
+                    |s, c| t.ids.get(s).is_some_and(|&id| accept(id, c)),
                     &mut q,
                 );
                 slot.and_then(|(s, c)| Some((*t.ids.get(s)?, c)))
@@ -417,7 +426,7 @@ fn traverse<N, L: Leaves + ?Sized, const ANY: bool>(
     root: u32,
     node: impl Fn(&N) -> ([[Vec4; 6]; 2], [u32; WIDTH]),
     leaves: &L,
-    accept: impl Fn(usize) -> bool,
+    accept: impl Fn(usize, &Crossing) -> bool,
     q: &mut Query,
 ) -> Option<(usize, Crossing)> {
     if root == NONE {
@@ -452,7 +461,7 @@ fn traverse<N, L: Leaves + ?Sized, const ANY: bool>(
             for (lane, crossing) in crossings.into_iter().flatten().enumerate() {
                 let Some(crossing) = crossing else { continue };
                 let slot = 4 * index + lane;
-                if !accept(slot) {
+                if !accept(slot, &crossing) {
                     continue;
                 }
                 if ANY {

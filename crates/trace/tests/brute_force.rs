@@ -89,6 +89,9 @@ fn brute_force(g: &MotionTriangles, ray: &Ray) -> Vec<(f32, u32)> {
 fn check(g: &MotionTriangles, bvh: &Bvh, ray: &Ray) -> Result<(), TestCaseError> {
     let hits = brute_force(g, ray);
     prop_assert_eq!(bvh.occluded(ray), !hits.is_empty(), "{:?}", ray);
+    // An any-hit filter sees every crossing it could accept: only odd triangles.
+    let odd = hits.iter().any(|&(_, i)| i % 2 == 1);
+    prop_assert_eq!(bvh.occluded_where(ray, |id, _| id % 2 == 1), odd, "{:?}", ray);
     let nearest = hits.iter().copied().min_by(|a, b| a.0.total_cmp(&b.0));
     let hit = bvh.closest_hit(ray);
     match (hit, nearest) {
@@ -177,6 +180,17 @@ fn empty_geometry_and_degenerate_rays() {
     assert!(bvh.occluded(&Ray::new(Vec3::ZERO, Vec3::X, 0.0, 2.0, 0.3)));
     assert!(bvh.occluded_ignoring(&Ray::new(Vec3::ZERO, Vec3::X, 0.0, 2.0, 0.3), 1));
     assert!(!bvh.occluded_ignoring(&Ray::new(Vec3::ZERO, Vec3::X, 0.0, 2.0, 0.3), 0));
+    // The filter gets the crossing's barycentrics: a cutout of the triangle.
+    let through = Ray::new(Vec3::ZERO, Vec3::X, 0.0, 2.0, 0.3);
+    let at = std::cell::Cell::new(Vec3::ZERO);
+    let blocked = bvh.occluded_where(&through, |id, b| {
+        at.set(b);
+        id == 0 && b.x > 2.0
+    });
+    assert!(!blocked);
+    let hit = bvh.closest_hit(&through).expect("a hit");
+    assert!((at.get() - hit.barycentrics).length() < 1e-6, "{} vs {}", at.get(), hit.barycentrics);
+    assert!(bvh.occluded_where(&through, |_, b| (b.element_sum() - 1.0).abs() < 1e-5));
     for bad in [
         Ray::new(Vec3::ZERO, Vec3::X, 0.0, 0.5, 0.0),
         Ray::new(Vec3::ZERO, Vec3::X, 2.0, 1.0, 0.0),

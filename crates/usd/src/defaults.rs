@@ -99,6 +99,9 @@ pub mod preview_surface {
     pub const CLEARCOAT_ROUGHNESS: f32 = 0.01;
     pub const IOR: f32 = 1.5;
     pub const OPACITY: f32 = 1.0;
+    pub const OPACITY_THRESHOLD: f32 = 0.0;
+    /// Tangent space: the interpolated normal, unperturbed.
+    pub const NORMAL: [f32; 3] = [0.0, 0.0, 1.0];
 }
 
 /// `UsdPrimvarReader_float`, `_float2`, `_float3`, `_float4`: `inputs:fallback` is

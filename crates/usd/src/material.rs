@@ -206,11 +206,33 @@ fn read_material(
     let clearcoat_roughness =
         read.scalar("clearcoatRoughness", None, fallback::CLEARCOAT_ROUGHNESS, warnings)?.clamp(0.0, 1.0);
     let opacity = read.scalar("opacity", Some(Input::Opacity), fallback::OPACITY, warnings)?.clamp(0.0, 1.0);
+    // opacityThreshold: a cutout above 0. The specification's range is [0, 1]
+    // ("a value of 0.0 indicates that no masking is applied"); outside it the value
+    // is clamped, with a warning (a non-finite one is an error, as for every input).
+    let threshold = read.scalar("opacityThreshold", None, fallback::OPACITY_THRESHOLD, warnings)?;
+    let opacity_threshold = threshold.clamp(0.0, 1.0);
+    if opacity_threshold != threshold {
+        warnings.push(format!(
+            "{shader_path}: inputs:opacityThreshold {threshold} is outside [0, 1]; using {opacity_threshold}"
+        ));
+    }
+    // normal: a tangent-space normal, usually a normal map (a UsdUVTexture scaled by
+    // 2 and biased by -1).
+    let normal = read.color("normal", Input::Normal, Vec3::from_array(fallback::NORMAL), warnings)?;
     warnings.append(&mut read.warnings.borrow_mut());
     let primvars = read.primvars.into_inner();
     let textures = read.textures.into_inner();
-    let material =
-        Material { model: Model::Surface, diffuse, specular, roughness, emissive, clearcoat, clearcoat_roughness };
+    let material = Material {
+        model: Model::Surface,
+        diffuse,
+        specular,
+        roughness,
+        emissive,
+        clearcoat,
+        clearcoat_roughness,
+        normal,
+        opacity_threshold,
+    };
     Ok(Some(ReadMaterial { material, primvars, textures, opacity }))
 }
 

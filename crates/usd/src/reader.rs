@@ -1050,17 +1050,28 @@ impl Reader<'_> {
                     f64::from(length("width", fallback::RECT_WIDTH.into())?),
                     f64::from(length("height", fallback::RECT_HEIGHT.into())?),
                 );
-                if input("texture:file")?.is_some() {
-                    warnings.push(format!("{p}: RectLight texture:file is not supported; using inputs:color"));
-                }
                 let radiance = color * intensity * exposure.exp2();
-                Light::Rect {
+                let rect = Light::Rect {
                     center,
                     u: axis(DVec3::X * (w / 2.0)),
                     v: axis(DVec3::Y * (h / 2.0)),
                     radiance,
+                    map: None,
                     normalize,
                     shadows,
+                };
+                // texture:file multiplies the colour over the face (streak_shade's
+                // light module says how the image is laid on it).
+                match input("texture:file")? {
+                    Some((v, attr)) => match self.light_image(&v, &attr) {
+                        Ok(Some(image)) => rect.with_rect_map(Arc::new(streak_shade::texture::RectMap::new(image))),
+                        Ok(None) => rect,
+                        Err(e) => {
+                            warnings.push(format!("{p}: {e}; using inputs:color"));
+                            rect
+                        }
+                    },
+                    None => rect,
                 }
             }
             "DiskLight" => {
@@ -1089,28 +1100,19 @@ impl Reader<'_> {
             "DomeLight" | "DomeLight_1" => {
                 let mut dome = Light::dome(color, intensity, exposure).transformed(m.as_mat4());
                 if let Some((v, attr)) = input("texture:file")? {
-                    let (authored, resolved) = match &v {
-                        Value::AssetPath(a) => (a.as_str().to_owned(), a.resolved_path().map(str::to_owned)),
-                        other => (values::token(other).unwrap_or_default().to_owned(), None),
-                    };
                     let format = input("texture:format")?.and_then(|(v, _)| values::token(&v).map(str::to_owned));
                     if !matches!(format.as_deref(), None | Some("automatic" | "latlong")) {
                         warnings.push(format!(
                             "{p}: texture:format {} is not supported (latlong is); using inputs:color",
                             format.unwrap_or_default()
                         ));
-                    } else if !authored.is_empty() {
-                        let file = crate::texture::resolve(Path::new(&ctx.file), &authored, resolved.as_deref());
-                        match crate::texture::load(&file) {
-                            Ok(image) => {
-                                let env = Arc::new(streak_shade::texture::Environment::new(image));
-                                dome = dome.with_map(env);
+                    } else {
+                        match self.light_image(&v, &attr) {
+                            Ok(Some(image)) => {
+                                dome = dome.with_map(Arc::new(streak_shade::texture::Environment::new(image)));
                             }
-                            Err(e) => warnings.push(format!(
-                                "{p}: {}: cannot read {} ({e}); using inputs:color",
-                                attr.name,
-                                file.display()
-                            )),
+                            Ok(None) => {}
+                            Err(e) => warnings.push(format!("{p}: {e}; using inputs:color")),
                         }
                     }
                 }
@@ -1143,6 +1145,25 @@ impl Reader<'_> {
         };
         self.warnings.extend(warnings);
         Ok(light.normalized(normalize).with_shadows(shadows))
+    }
+}
+
+impl Reader<'_> {
+    /// A light's `texture:file` (the value `v` of `attr`) read as linear RGB: `None`
+    /// when no file is named, else the image or why it cannot be read (naming the
+    /// attribute and the file).
+    fn light_image(&self, v: &Value, attr: &Attr<'_>) -> Result<Option<streak_shade::texture::Image>, String> {
+        let (authored, resolved) = match v {
+            Value::AssetPath(a) => (a.as_str().to_owned(), a.resolved_path().map(str::to_owned)),
+            other => (values::token(other).unwrap_or_default().to_owned(), None),
+        };
+        if authored.is_empty() {
+            return Ok(None);
+        }
+        let file = crate::texture::resolve(Path::new(&self.ctx.file), &authored, resolved.as_deref());
+        crate::texture::load(&file)
+            .map(Some)
+            .map_err(|e| format!("{}: cannot read {} ({e})", attr.name, file.display()))
     }
 }
 

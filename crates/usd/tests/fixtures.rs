@@ -227,11 +227,11 @@ fn features_lights_and_materials() {
     let Loaded { scene, report } = open("features.usda");
     assert_eq!(report.lights, ["/World/Panel", "/World/Bulb", "/World/OldSun"]);
     // An unauthored RectLight: the schema's 1 x 1, intensity 1, emitting along -Z.
-    let Light::Rect { center, u, v, radiance, normalize, shadows } = scene.lights[0] else {
+    let Light::Rect { center, u, v, radiance, ref map, normalize, shadows } = scene.lights[0] else {
         panic!("{:?}", scene.lights)
     };
     assert!(close(center, Vec3::ZERO, 1e-6) && close(u, Vec3::X * 0.5, 1e-6) && close(v, Vec3::Y * 0.5, 1e-6));
-    assert!(close(radiance, Vec3::ONE, 1e-6) && !normalize && shadows);
+    assert!(close(radiance, Vec3::ONE, 1e-6) && map.is_none() && !normalize && shadows);
     assert_eq!(scene.lights[0].area(), 1.0);
     let Light::Sphere { position, radius, radiance, .. } = scene.lights[1] else { panic!("{:?}", scene.lights) };
     assert!(close(position, Vec3::new(0.0, 3.0, 0.0), 1e-6));
