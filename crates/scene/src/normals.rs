@@ -87,3 +87,35 @@ pub fn vertex_tangents(
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec2;
+
+    #[test]
+    fn tangents_follow_s_and_their_sign_follows_t() {
+        let p = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
+        let quad = [[0, 1, 2], [0, 2, 3]];
+        // s along -X, t along +Y: the tangent is -X, and normal x tangent =
+        // Z x -X = -Y, against t: sign -1 (mirrored texture coordinates).
+        let st = [Vec2::new(1.0, 0.0), Vec2::ZERO, Vec2::Y, Vec2::ONE];
+        for t in vertex_tangents(&p, None, &quad, &st) {
+            assert!((t.truncate() - Vec3::NEG_X).length() < 1e-6 && t.w == -1.0, "{t}");
+        }
+        let st = [Vec2::ONE, Vec2::Y, Vec2::ZERO, Vec2::X];
+        for t in vertex_tangents(&p, None, &quad, &st) {
+            // s along -X, t along -Y: normal x tangent = Z x -X = -Y, sign +1.
+            assert!((t.truncate() - Vec3::NEG_X).length() < 1e-6 && t.w == 1.0, "{t}");
+        }
+        // A tangent leaning out of a vertex normal is projected onto its plane.
+        let st = [Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y];
+        let tilted = [Vec3::new(0.0, 0.6, 0.8); 4];
+        for t in vertex_tangents(&p, Some(&tilted), &quad, &st) {
+            assert!(t.truncate().dot(tilted[0]).abs() < 1e-6 && (t.truncate() - Vec3::X).length() < 1e-6, "{t}");
+        }
+        // Degenerate st: no tangent.
+        let flat = [Vec2::ZERO; 4];
+        assert!(vertex_tangents(&p, None, &quad, &flat).iter().all(|t| t.truncate() == Vec3::ZERO));
+    }
+}

@@ -494,6 +494,25 @@ mod tests {
     }
 
     #[test]
+    fn normal_maps_use_an_orthogonalized_tangent_and_the_bitangent_sign() {
+        let tilted = Vec3::new(0.6, 0.0, 0.8);
+        // A tangent leaning out of the surface is made orthogonal to the normal.
+        let n = normal_mapped(Vec3::Z, Vec3::new(2.0, 0.0, 1.0), 1.0, tilted);
+        assert!((n - tilted).length() < 1e-6, "{n}");
+        // y follows normal x tangent, flipped by a negative sign.
+        let up = Vec3::new(0.0, 0.6, 0.8);
+        assert!((normal_mapped(Vec3::Z, Vec3::X, 1.0, up) - up).length() < 1e-6);
+        assert!((normal_mapped(Vec3::Z, Vec3::X, -1.0, up) - Vec3::new(0.0, -0.6, 0.8)).length() < 1e-6);
+        // Not normalized input is normalized; degenerate input leaves the normal.
+        assert!((normal_mapped(Vec3::Z, Vec3::X, 1.0, tilted * 3.0) - tilted).length() < 1e-6);
+        assert_eq!(normal_mapped(Vec3::Z, Vec3::Z, 1.0, tilted), Vec3::Z);
+        assert_eq!(normal_mapped(Vec3::Z, Vec3::X, 1.0, Vec3::ZERO), Vec3::Z);
+        // A material's normal comes from its inputs.
+        let m = Material::default().varied(&[(Input::Normal, tilted)]);
+        assert_eq!((m.normal, Material::default().normal), (tilted, Vec3::Z));
+    }
+
+    #[test]
     fn hair_is_brightest_lit_across_the_fibre() {
         let m = Material { model: Model::KajiyaKay, diffuse: Vec3::ONE, ..Material::default() };
         let l = Light::distant(Vec3::NEG_Z, Vec3::ONE, 1.0, 0.0);

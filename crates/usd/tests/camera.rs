@@ -293,3 +293,31 @@ def DomeLight "Lost" { asset inputs:texture:file = @nothere.exr@ }"#,
     assert!(matches!(&scene.lights[1], Light::Dome { map: None, .. }));
     assert!(report.warnings.iter().any(|w| w.contains("/Lost") && w.contains("nothere.exr")), "{:?}", report.warnings);
 }
+
+#[test]
+fn a_rect_lights_texture_is_read_upright_as_seen_from_its_lit_side() {
+    let dir = TempDir::new("rect-texture");
+    // 2 x 2: red top left, green top right, blue bottom left, white bottom right.
+    let pixels: Vec<u8> = [[255u8, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 255]].concat();
+    image::save_buffer(dir.0.join("panel.png"), &pixels, 2, 2, image::ColorType::Rgb8).expect("write the texture");
+    let path = dir.stage(
+        "rect.usda",
+        "",
+        r#"def RectLight "Panel" { asset inputs:texture:file = @panel.png@
+    float inputs:intensity = 3 }
+def RectLight "Lost" { asset inputs:texture:file = @nothere.png@ }"#,
+    );
+    let Loaded { scene, report } = open(&path);
+    assert!(report.warnings.iter().all(|w| !w.contains("/Panel")), "{:?}", report.warnings);
+    let Light::Rect { radiance, map: Some(map), .. } = &scene.lights[0] else { panic!("{:?}", scene.lights[0]) };
+    assert_eq!(*radiance, Vec3::splat(3.0));
+    // UsdLuxRectLight: the file's min coordinates at (+X, +Y), max at (-X, -Y).
+    assert_eq!(map.eval(0.5, 0.5), Vec3::X, "top left at +X +Y");
+    assert_eq!(map.eval(-0.5, 0.5), Vec3::Y, "top right at -X +Y");
+    assert_eq!(map.eval(0.5, -0.5), Vec3::Z, "bottom left at +X -Y");
+    assert_eq!(map.eval(-0.5, -0.5), Vec3::ONE, "bottom right at -X -Y");
+    assert_eq!(map.mean(), Vec3::splat(0.5));
+    // A missing texture: one warning naming it, and the constant colour.
+    assert!(matches!(&scene.lights[1], Light::Rect { map: None, .. }));
+    assert!(report.warnings.iter().any(|w| w.contains("/Lost") && w.contains("nothere.png")), "{:?}", report.warnings);
+}

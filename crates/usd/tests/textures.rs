@@ -240,3 +240,171 @@ fn a_subdivided_card_keeps_its_texture_where_st_puts_it() {
         assert!(db > 40.0, "{fvar}: {db} dB");
     }
 }
+
+/// The quad with `st` from (0, 0) at its lower left to (1, 1) and a white
+/// UsdPreviewSurface whose `surface` inputs (`inputs:...` lines, connections to
+/// `</Looks/Card/Texture.outputs:...>`) read `file` through `Texture`.
+fn material_quad(surface: &str, file: &str, texture: &str) -> String {
+    format!(
+        r#"
+def Mesh "Card" (prepend apiSchemas = ["MaterialBindingAPI"]) {{
+    point3f[] points = [(-2, -1.5, 0), (2, -1.5, 0), (2, 1.5, 0), (-2, 1.5, 0)]
+    int[] faceVertexCounts = [4]
+    int[] faceVertexIndices = [0, 1, 2, 3]
+    uniform token subdivisionScheme = "none"
+    texCoord2f[] primvars:st = [{UNIT}] (interpolation = "faceVarying")
+    rel material:binding = </Looks/Card>
+}}
+def Scope "Looks" {{
+    def Material "Card" {{
+        token outputs:surface.connect = </Looks/Card/Surface.outputs:surface>
+        def Shader "Surface" {{
+            uniform token info:id = "UsdPreviewSurface"
+            color3f inputs:diffuseColor = (1, 1, 1)
+            {surface}
+            token outputs:surface
+        }}
+        def Shader "Texture" {{
+            uniform token info:id = "UsdUVTexture"
+            asset inputs:file = @{file}@
+            float2 inputs:st.connect = </Looks/Card/St.outputs:result>
+            {texture}
+            float3 outputs:rgb
+            float outputs:a
+        }}
+        def Shader "St" {{
+            uniform token info:id = "UsdPrimvarReader_float2"
+            string inputs:varname = "st"
+            float2 outputs:result
+        }}
+    }}
+}}
+"#
+    )
+}
+
+#[test]
+fn a_normal_map_tilts_the_shading_normal_in_the_tangent_space_of_st() {
+    let dir = Dir::new("normal");
+    // 16-bit, raw: the tangent-space normal (0.6, 0, 0.8) encoded as (n + 1) / 2.
+    let encode = |c: f32| ((c + 1.0) * 0.5 * 65535.0).round() as u16;
+    let texel = [encode(0.6), encode(0.0), encode(0.8)];
+    let pixels: Vec<u16> = (0..16).flat_map(|_| texel).collect();
+    let bytes: Vec<u8> = pixels.iter().flat_map(|v| v.to_ne_bytes()).collect();
+    image::save_buffer(dir.0.0.join("normal.png"), &bytes, 4, 4, image::ColorType::Rgb16).expect("write");
+    let surface = "normal3f inputs:normal.connect = </Looks/Card/Texture.outputs:rgb>";
+    let texture = "float4 inputs:scale = (2, 2, 2, 1)\n            float4 inputs:bias = (-1, -1, -1, 0)\n            token inputs:sourceColorSpace = \"raw\"";
+    let Loaded { scene, report } = dir.0.load(&material_quad(surface, "normal.png", texture));
+    assert!(report.warnings.iter().all(|w| !w.contains("inputs:normal")), "{:?}", report.warnings);
+    let mapped = &scene.textures[scene.meshes[0].material];
+    assert!(mapped.iter().any(|t| t.input == streak_scene::Input::Normal), "{mapped:?}");
+    // The headlight shines along the view (-Z) and makes a white Lambertian
+    // surface facing it render 1: the tilted normal renders its z, 0.8 (up to the
+    // 16-bit encoding).
+    let decoded = texel.map(|v| f32::from(v) / 65535.0 * 2.0 - 1.0);
+    let z = decoded[2] / (decoded[0] * decoded[0] + decoded[1] * decoded[1] + decoded[2] * decoded[2]).sqrt();
+    for c in quadrants(&render_rgb(&scene)) {
+        assert!((c.x - z).abs() < 1e-3, "{c} vs {z}");
+    }
+    // Without the connection: 1.
+    let Loaded { scene, .. } = dir.0.load(&material_quad("", "normal.png", texture));
+    assert!((quadrants(&render_rgb(&scene))[0].x - 1.0).abs() < 1e-3);
+}
+
+/// Coverage (alpha) summed over the image, and at the centres of the image's
+/// quadrants (as [`quadrants`]).
+fn coverage(scene: &Scene) -> (f32, [f32; 4]) {
+    let options =
+        RenderOptions { width: W, height: H, spp: 16, time_slices: 1, threads: Some(2), ..RenderOptions::default() };
+    let rgba = render(scene, &options, &|_, _| {}).expect("renders").film.rgba;
+    let at = |x: u32, y: u32| rgba[(y * W + x) as usize][3];
+    (rgba.iter().map(|p| p[3]).sum(), [at(8, 18), at(24, 18), at(24, 6), at(8, 6)])
+}
+
+#[test]
+fn opacity_threshold_cuts_out_a_texture_alpha_checker() {
+    let dir = Dir::new("cutout");
+    // 2 x 2, RGBA: alpha 1 top left and bottom right, 0.25 elsewhere.
+    let alpha = |x: u32, y: u32| if x == y { 255u8 } else { 64 };
+    let pixels: Vec<u8> = (0..4).flat_map(|i| [255, 255, 255, alpha(i % 2, i / 2)]).collect();
+    image::save_buffer(dir.0.0.join("leaf.png"), &pixels, 2, 2, image::ColorType::Rgba8).expect("write");
+    let load = |threshold: &str| {
+        let surface =
+            format!("float inputs:opacity.connect = </Looks/Card/Texture.outputs:a>\n            {threshold}");
+        dir.0.load(&material_quad(
+            &surface,
+            "leaf.png",
+            "token inputs:wrapS = \"clamp\"\n            token inputs:wrapT = \"clamp\"",
+        ))
+    };
+    let all = (W * H) as f32;
+    // Threshold 0.5: where the texture's bilinear lookup reaches 0.5 (between the
+    // texel centres alpha runs linearly from 1 to 0.25, so the opaque quadrants
+    // reach a third of the way into their neighbours), all or nothing.
+    let Loaded { scene, report } = load("float inputs:opacityThreshold = 0.5");
+    assert!(report.warnings.iter().all(|w| !w.contains("opacity")), "{:?}", report.warnings);
+    let (cut, centres) = coverage(&scene);
+    // Lower right and upper left opaque, the others absent: nothing partial.
+    assert_eq!(centres, [0.0, 1.0, 0.0, 1.0]);
+    // The share of the quad where that holds, from the bilinear function sampled on
+    // a fine grid, independently of the renderer.
+    let bilinear = |s: f32, t: f32| {
+        let a = |x: i32, y: i32| if x.clamp(0, 1) == y.clamp(0, 1) { 1.0 } else { 64.0 / 255.0 };
+        let (x, y) = (s * 2.0 - 0.5, (1.0 - t) * 2.0 - 0.5);
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let (xi, yi) = (x0 as i32, y0 as i32);
+        let top = a(xi, yi) * (1.0 - fx) + a(xi + 1, yi) * fx;
+        let bottom = a(xi, yi + 1) * (1.0 - fx) + a(xi + 1, yi + 1) * fx;
+        top * (1.0 - fy) + bottom * fy
+    };
+    let n = 400;
+    let inside = (0..n * n)
+        .filter(|i| {
+            bilinear((i % n) as f32 / n as f32 + 0.5 / n as f32, (i / n) as f32 / n as f32 + 0.5 / n as f32) >= 0.5
+        })
+        .count();
+    let expected = all * inside as f32 / (n * n) as f32;
+    assert!((cut - expected).abs() < 0.02 * all, "{cut} vs {expected} of {all}");
+    assert!(expected > 0.6 * all && expected < 0.7 * all, "{expected}");
+    // Without a threshold: the alpha is a coverage, its mean over the quad.
+    let Loaded { scene, .. } = load("");
+    let mean: f32 = {
+        let m = (0..n * n)
+            .map(|i| bilinear((i % n) as f32 / n as f32 + 0.5 / n as f32, (i / n) as f32 / n as f32 + 0.5 / n as f32))
+            .sum::<f32>();
+        m / (n * n) as f32
+    };
+    let (soft, centres) = coverage(&scene);
+    assert!((soft / all - mean).abs() < 0.02, "{} vs {mean}", soft / all);
+    assert!(cut - soft > 0.03 * all, "{soft} vs {cut}");
+    // A quarter of the samples see the 64 / 255 quadrants.
+    assert!(centres[0] > 0.0 && centres[0] < 0.5 && centres[1] == 1.0, "{centres:?}");
+    // Outside [0, 1]: clamped with a warning naming the shader; 1 keeps only alpha 1.
+    let Loaded { scene, report } = load("float inputs:opacityThreshold = 1.5");
+    assert!(
+        report.warnings.iter().any(|w| w.contains("/Looks/Card/Surface") && w.contains("opacityThreshold")),
+        "{:?}",
+        report.warnings
+    );
+    let (strict, _) = coverage(&scene);
+    // Alpha 1 only where the lookup clamps to an opaque texel: between the quad's
+    // corner and the texel's centre, a quarter of each opaque quadrant, an eighth
+    // of the quad.
+    assert!((strict - all / 8.0).abs() < 0.01 * all, "{strict} vs {}", all / 8.0);
+    let Loaded { report, .. } = load("float inputs:opacityThreshold = -1");
+    assert!(report.warnings.iter().any(|w| w.contains("opacityThreshold -1")), "{:?}", report.warnings);
+}
+
+#[test]
+fn a_non_finite_opacity_threshold_is_an_error_naming_it() {
+    let dir = Dir::new("nan-threshold");
+    let pixels = [255u8; 16];
+    image::save_buffer(dir.0.0.join("leaf.png"), &pixels, 2, 2, image::ColorType::Rgba8).expect("write");
+    let file = dir.0.0.join("scene.usda");
+    let body = material_quad("float inputs:opacityThreshold = nan", "leaf.png", "");
+    std::fs::write(&file, format!("#usda 1.0\n{CAMERA}\n{body}")).expect("write");
+    let error = load(&file, &LoadOptions::default()).err().expect("a NaN threshold is refused");
+    let message = error.to_string();
+    assert!(message.contains("/Looks/Card/Surface") && message.contains("inputs:opacityThreshold"), "{message}");
+}
