@@ -9,7 +9,9 @@
 //!
 //! The material model is the subset of `UsdPreviewSurface` a fur renderer needs:
 //! Lambertian `diffuseColor`, a normalized Blinn-Phong lobe driven by `roughness`
-//! and `specularColor`, `emissiveColor`; hair uses Kajiya-Kay (diffuse and specular
+//! and `specularColor`, `emissiveColor`, a tangent-space `normal` ([`normal_mapped`],
+//! applied by the renderer, which owns the tangent frames) and `opacityThreshold`
+//! ([`Material::covers`], decided by the renderer's visibility); hair uses Kajiya-Kay (diffuse and specular
 //! terms from the fibre tangent, Kajiya & Kay 1989). Lights are every `UsdLux` type
 //! ([`Light`], conventions in its module), with USD's `intensity * 2^exposure *
 //! color`. Shadows are the caller's: [`shade_sampled`] samples each light with extent

@@ -51,7 +51,9 @@
 //!   The values become [`streak_scene::VertexInput`]s. `displayOpacity` (meshes
 //!   without a material) and UsdPreviewSurface `opacity` (a constant, or a primvar
 //!   reader's) become an opacity per vertex that the renderer's visibility resolves
-//!   stochastically (`opacityThreshold` is not read).
+//!   stochastically; an `opacity` read from a texture is looked up by the visibility
+//!   per sample. `opacityThreshold` (clamped to [0, 1], with a warning) makes the
+//!   surface a cutout ([`streak_scene::Material::opacity_threshold`]).
 //! - **BasisCurves**: `points` (time samples, or one sample with `velocities`),
 //!   `curveVertexCounts`, `type` (linear, cubic), `basis` (bezier, bspline,
 //!   catmullRom), `wrap` (nonperiodic, periodic, pinned), `widths` (constant, uniform,
@@ -81,7 +83,10 @@
 //!   camera in namespace order, else `None` (the renderer frames the scene). A
 //!   camera whose world transform is not finite or singular (a zero scale, its own or
 //!   an ancestor's) at the frame or anywhere in its shutter is an error naming it.
-//! - **Lights**: `DistantLight` and `SphereLight`, `inputs:intensity`,
+//! - **Lights**: every UsdLux light: `DistantLight` (`angle`), `SphereLight`,
+//!   `RectLight` (`width`, `height`, `texture:file` over its face), `DiskLight`,
+//!   `CylinderLight` and `DomeLight` (`texture:file` in lat-long), with
+//!   `inputs:intensity`,
 //!   `inputs:exposure`, `inputs:color`, `inputs:radius` (>= 0, scaled by the
 //!   transform), `inputs:normalize` (radiance over the world-space area) and
 //!   `inputs:shadow:enable` (the pre-21.02 un-prefixed names as a fallback), and
@@ -93,9 +98,12 @@
 //! - **Materials**: the nearest all-purpose `material:binding` on the prim or an
 //!   ancestor → Material → `outputs:surface` → `UsdPreviewSurface` `diffuseColor`,
 //!   `emissiveColor`, `roughness`, `specularColor` (in the metallic workflow without a
-//!   `specularColor`, `metallic` mixes a 4 % dielectric F0 towards the base colour).
-//!   Inputs connected to a texture use the texture's `inputs:fallback` (else the
-//!   schema default), with a warning. Index 0 of [`streak_scene::Scene::materials`] is the default
+//!   `specularColor`, `metallic` mixes a 4 % dielectric F0 towards the base colour),
+//!   `clearcoat`, `clearcoatRoughness`, `ior`, `opacity`, `opacityThreshold` and
+//!   `normal` (tangent space: a normal map, [`streak_scene::Material::normal`]).
+//!   Inputs connected to a UsdUVTexture read it at the gprim's `st`; where that
+//!   cannot be done they use the texture's `inputs:fallback` (else the schema
+//!   default), with a warning. Index 0 of [`streak_scene::Scene::materials`] is the default
 //!   material for unbound prims; materials are shared by path.
 //! - `motion:blurScale` (inherited down namespace) → [`streak_scene::Mesh::blur_scale`];
 //!   the RenderSettings prim (`renderSettingsPrimPath`, else the first) gives

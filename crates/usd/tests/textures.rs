@@ -404,7 +404,7 @@ fn a_non_finite_opacity_threshold_is_an_error_naming_it() {
     let file = dir.0.0.join("scene.usda");
     let body = material_quad("float inputs:opacityThreshold = nan", "leaf.png", "");
     std::fs::write(&file, format!("#usda 1.0\n{CAMERA}\n{body}")).expect("write");
-    let error = load(&file, &LoadOptions::default()).err().expect("a NaN threshold is refused");
+    let error = load(&file, &LoadOptions::default()).expect_err("a NaN threshold is refused");
     let message = error.to_string();
     assert!(message.contains("/Looks/Card/Surface") && message.contains("inputs:opacityThreshold"), "{message}");
 }
