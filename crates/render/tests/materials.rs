@@ -170,10 +170,10 @@ fn a_checker_cutout_covers_exactly_its_opaque_cells() {
         let o = RenderOptions { spp: 16, ..o };
         let out = run(&s, &o);
         let covered = coverage(&out);
-        // The cells' edges cross about 7 card widths of pixels, each off by at
-        // most its share of 16 stratified samples.
+        // The cells' edges cross about 10 card widths of pixels, each off by at
+        // most a sixteenth (16 stratified samples), and the errors average out.
         let expected = card_pixels() / 2.0;
-        assert!((covered - expected).abs() < 0.01 * expected, "{:?}: {covered} vs {expected}", o.shading);
+        assert!((covered - expected).abs() < 0.003 * expected, "{:?}: {covered} vs {expected}", o.shading);
         // The centre of each cell: all or nothing, no partial transparency.
         let origin = 32.0 - side / 2.0;
         for cy in 0..4 {
@@ -201,7 +201,7 @@ fn a_threshold_makes_textured_opacity_all_or_nothing_and_without_one_it_is_stoch
     let full = card_pixels();
     // Threshold 0.5: opacity 0.6 is wholly present, 0.4 wholly absent.
     let present = run(&cutout_card(constant(0.6), 0.5), &o);
-    assert!((coverage(&present) - full).abs() < 0.01 * full, "{} vs {full}", coverage(&present));
+    assert!((coverage(&present) - full).abs() < 0.003 * full, "{} vs {full}", coverage(&present));
     assert_eq!(pixel(&present, 32, 32)[3], 1.0);
     assert_eq!(coverage(&run(&cutout_card(constant(0.4), 0.5), &o)), 0.0);
     // At the threshold itself: present.
@@ -226,7 +226,7 @@ fn per_vertex_opacity_with_a_threshold_is_a_cutout() {
     card.inputs = Arc::new(inputs);
     let out = run(&scene(vec![card], vec![m], vec![]), &RenderOptions { spp: 16, ..modes()[1].clone() });
     let expected = 0.75 * card_pixels();
-    assert!((coverage(&out) - expected).abs() < 0.01 * expected, "{} vs {expected}", coverage(&out));
+    assert!((coverage(&out) - expected).abs() < 0.003 * expected, "{} vs {expected}", coverage(&out));
 }
 
 /// A cutout card of half-size 0.5 at height 1, left of the origin, whose shadow
@@ -283,20 +283,40 @@ fn a_half_black_rect_light_gives_half_the_light_and_its_white_half_lights_its_si
     let o = RenderOptions { light_samples: 64, spp: 4, shading: ShadingMode::Regular, ..modes()[0].clone() };
     // Far above: the texture's mean, half.
     let (plain, textured) = (centre(&run(&rect_lit(false, 8.0), &o), 4), centre(&run(&rect_lit(true, 8.0), &o), 4));
-    assert!((textured / plain - 0.5).abs() < 0.02, "{textured} vs {plain}");
-    // 1 unit above (the light then spans 10.7 pixels): under the white half, at
-    // x = +0.25, the exact irradiance of the white strip (see the light module's
-    // test), 4 corner form factors; at x = -0.25, much less.
-    let out = run(&rect_lit(true, 1.0), &o);
-    let px = |x: f32| 32.0 + x / (10.0 * 20.955 / 35.0) * 64.0;
-    let at = |x: f32| pixel(&out, px(x) as u32, 32)[0];
+    assert!((textured / plain - 0.5).abs() < 0.005, "{textured} vs {plain}");
+    // 1 unit above (the light then spans 10.7 pixels): at a pixel centre (x, y),
+    // the exact irradiance of the white strip x' in [0, 0.5], y' in [-0.5, 0.5]:
+    // pi L times the form factor of a parallel rectangle at height 1, by
+    // inclusion-exclusion of the corner form factor F(a, b) (the receiver under a
+    // corner of an a x b rectangle), extended oddly to negative a and b.
+    let out = run(&rect_lit(true, 1.0), &RenderOptions { light_samples: 256, ..o });
+    let pitch = 10.0 * 20.955 / 35.0 / 64.0;
     let corner = |a: f32, b: f32| {
         let (ra, rb) = ((a * a + 1.0).sqrt(), (b * b + 1.0).sqrt());
         (a / ra * (b / ra).atan() + b / rb * (a / rb).atan()) / (2.0 * std::f32::consts::PI)
     };
-    let bright = std::f32::consts::PI * 2.0 * 4.0 * corner(0.25, 0.5) * FRAC_1_PI;
-    let dark = std::f32::consts::PI * 2.0 * 2.0 * (corner(0.75, 0.5) - corner(0.25, 0.5)) * FRAC_1_PI;
-    // Pixel centres are within half a pixel (0.05 units) of +-0.25: a few percent.
-    assert!((at(0.25) / bright - 1.0).abs() < 0.05, "{} vs {bright}", at(0.25));
-    assert!((at(-0.25) / dark - 1.0).abs() < 0.05, "{} vs {dark}", at(-0.25));
+    let strip = |x: f32, y: f32| {
+        let f = corner;
+        let (x0, x1, y0, y1) = (0.0 - x, 0.5 - x, -0.5 - y, 0.5 - y);
+        std::f32::consts::PI * 2.0 * (f(x1, y1) - f(x0, y1) - f(x1, y0) + f(x0, y0))
+    };
+    // Pixel (c, r): centre x = (c + 0.5 - 32) pitch, y = (32 - r - 0.5) pitch (rows
+    // go down). Summed over 4 x 4 pixels around x = +-0.25: a pixel alone is
+    // within about 1 % (the texture's edge makes the light samples noisy).
+    let block = |x: f32| {
+        let c0 = (32.0 + x / pitch) as u32 - 2;
+        let (mut got, mut want) = (0.0, 0.0);
+        for r in 30..34 {
+            for c in c0..c0 + 4 {
+                let (x, y) = ((c as f32 + 0.5 - 32.0) * pitch, (32.0 - r as f32 - 0.5) * pitch);
+                got += pixel(&out, c, r)[0];
+                want += strip(x, y) * FRAC_1_PI;
+            }
+        }
+        (got / 16.0, want / 16.0)
+    };
+    let ((got_bright, bright), (got_dark, dark)) = (block(0.25), block(-0.25));
+    assert!((got_bright / bright - 1.0).abs() < 0.005, "{got_bright} vs {bright}");
+    assert!((got_dark / dark - 1.0).abs() < 0.005, "{got_dark} vs {dark}");
+    assert!(got_bright > 1.4 * got_dark, "the white half lights the side it faces");
 }
