@@ -206,9 +206,14 @@ fn read_material(
     let clearcoat_roughness =
         read.scalar("clearcoatRoughness", None, fallback::CLEARCOAT_ROUGHNESS, warnings)?.clamp(0.0, 1.0);
     let opacity = read.scalar("opacity", Some(Input::Opacity), fallback::OPACITY, warnings)?.clamp(0.0, 1.0);
-    // opacityThreshold: a cutout above 0. The specification's range is [0, 1]
-    // ("a value of 0.0 indicates that no masking is applied"); outside it the value
-    // is clamped, with a warning (a non-finite one is an error, as for every input).
+    // opacityThreshold: "a value of 0.0 indicates that no masking is applied to the
+    // opacity input, while a value greater than 0.0 indicates that rendering of the
+    // surface is limited to the areas where the opacity is greater [or equal to]
+    // that value" (UsdPreviewSurface specification). streak makes those areas
+    // wholly present (a cutout, as masked materials render: see
+    // streak_render's coverage module). A threshold is a fraction of opacity: values
+    // outside [0, 1] are clamped, with a warning (a non-finite one is an error, as
+    // for every input).
     let threshold = read.scalar("opacityThreshold", None, fallback::OPACITY_THRESHOLD, warnings)?;
     let opacity_threshold = threshold.clamp(0.0, 1.0);
     if opacity_threshold != threshold {
@@ -216,8 +221,11 @@ fn read_material(
             "{shader_path}: inputs:opacityThreshold {threshold} is outside [0, 1]; using {opacity_threshold}"
         ));
     }
-    // normal: a tangent-space normal, usually a normal map (a UsdUVTexture scaled by
-    // 2 and biased by -1).
+    // normal: "Expects normal in tangent space [(-1,-1,-1), (1,1,1)]" (the
+    // specification, which leaves the texture reader to scale and bias: usually a
+    // UsdUVTexture with scale 2 and bias -1). The specification names no tangent
+    // basis; streak takes the common one (MikkTSpace's, glTF's): x along increasing
+    // s, y along increasing t, z the surface normal (streak_shade::normal_mapped).
     let normal = read.color("normal", Input::Normal, Vec3::from_array(fallback::NORMAL), warnings)?;
     warnings.append(&mut read.warnings.borrow_mut());
     let primvars = read.primvars.into_inner();
