@@ -232,6 +232,10 @@ fn per_vertex_opacity_with_a_threshold_is_a_cutout() {
 /// A cutout card of half-size 0.5 at height 1, left of the origin, whose shadow
 /// (light travelling along (1, 0, -1)) falls on the middle of a white ground.
 fn shadowed_ground(alpha: f32, threshold: f32) -> Scene {
+    shadowed_ground_by(texture(2, move |_, _| Vec4::new(1.0, 1.0, 1.0, alpha)), threshold)
+}
+
+fn shadowed_ground_by(alpha: Arc<Texture>, threshold: f32) -> Scene {
     let (p, t) = square(Vec3::new(-1.0, 0.0, 1.0), 0.5);
     let mut blocker = mesh(PointSamples::fixed(p), t, 1);
     let st = vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
@@ -241,8 +245,7 @@ fn shadowed_ground(alpha: f32, threshold: f32) -> Scene {
     let cut = Material { opacity_threshold: threshold, ..white() };
     let light = Light::distant(Vec3::new(1.0, 0.0, -1.0), Vec3::ONE, 1.0, 0.0);
     let mut s = scene(vec![ground, blocker], vec![white(), cut], vec![light]);
-    let a = texture(2, move |_, _| Vec4::new(1.0, 1.0, 1.0, alpha));
-    s.textures = vec![vec![], vec![input(Input::Opacity, a, Some(3), Vec4::ONE, Vec4::ZERO)]];
+    s.textures = vec![vec![], vec![input(Input::Opacity, alpha, Some(3), Vec4::ONE, Vec4::ZERO)]];
     s
 }
 
@@ -254,6 +257,15 @@ fn cutouts_cast_cutout_shadows_and_partial_opacity_casts_a_whole_shadow() {
         assert!(at(0.6, 0.5) < 1e-6, "{:?}: a present cutout shadows", o.shading);
         assert!((at(0.4, 0.5) - lit).abs() < 1e-4, "{:?}: an absent cutout casts nothing", o.shading);
         assert!(at(0.4, 0.0) < 1e-6, "{:?}: partial opacity is opaque to shadow rays", o.shading);
+        // Opaque for s < 0.5 only: the blocker's left half (x in [-1.5, -1])
+        // shadows x in [-0.5, 0] of the ground, its absent right half lets the
+        // light reach x in [0, 0.5]: the crossing's own st decides.
+        let half = texture(2, |x, _| Vec4::new(1.0, 1.0, 1.0, if x == 0 { 1.0 } else { 0.0 }));
+        let out = run(&shadowed_ground_by(half, 0.5), &o);
+        let pitch = 10.0 * 20.955 / 35.0 / 64.0;
+        let column = |x: f32| (32.0 + x / pitch) as u32;
+        assert!(pixel(&out, column(-0.25), 32)[0] < 1e-6, "{:?}: shadowed by the opaque half", o.shading);
+        assert!((pixel(&out, column(0.25), 32)[0] - lit).abs() < 1e-4, "{:?}: lit through the cut", o.shading);
     }
 }
 
@@ -319,4 +331,49 @@ fn a_half_black_rect_light_gives_half_the_light_and_its_white_half_lights_its_si
     assert!((got_bright / bright - 1.0).abs() < 0.005, "{got_bright} vs {bright}");
     assert!((got_dark / dark - 1.0).abs() < 0.005, "{got_dark} vs {dark}");
     assert!(got_bright > 1.4 * got_dark, "the white half lights the side it faces");
+}
+
+#[test]
+fn a_normal_mapped_sphere_shades_its_shared_nodes_alike_whoever_asks() {
+    // The frame cache shades a vertex or edge node once, for whichever triangle
+    // asks first (which depends on buckets and threads): with per-vertex tangents
+    // the image cannot depend on who that was.
+    let mut ball = common::sphere(Vec3::ZERO, 2.5, 0);
+    let (rings, segments) = (24u32, 48u32);
+    let st = (0..=rings)
+        .flat_map(|r| {
+            (0..segments).map(move |s| Vec3::new(s as f32 / segments as f32, 1.0 - r as f32 / rings as f32, 0.0))
+        })
+        .collect();
+    ball.inputs = Arc::new(vec![VertexInput { input: Input::St, values: st, primvar: "st".into() }]);
+    let bumps = texture(16, |x, y| {
+        let n = Vec3::new((x as f32 * 0.9).sin() * 0.5, (y as f32 * 1.3).cos() * 0.5, 1.0).normalize();
+        ((n + Vec3::ONE) * 0.5).extend(1.0)
+    });
+    let map = input(Input::Normal, bumps, None, Vec4::new(2.0, 2.0, 2.0, 1.0), Vec4::new(-1.0, -1.0, -1.0, 0.0));
+    let light = Light::distant(Vec3::new(-1.0, -0.5, -1.0), Vec3::ONE, 3.0, 0.0);
+    let mut s = scene(vec![ball], vec![white()], vec![light]);
+    s.textures = vec![vec![map]];
+    // At a fixed level every bucket asks for the same nodes; with the shading rate
+    // a bucket picks its triangles' levels from what it sees, so only the thread
+    // count is free there.
+    let frame = |bucket: u32, threads: usize, level: Option<u8>| RenderOptions {
+        bucket_size: bucket,
+        threads: Some(threads),
+        shading: ShadingMode::Undersampled,
+        cache: CacheScope::Frame,
+        level: level.and_then(streak_render::Level::new).unwrap_or(streak_render::Level::MAX),
+        shading_rate: if level.is_some() { None } else { Some(1.0) },
+        ..modes()[1].clone()
+    };
+    let a = run(&s, &frame(8, 1, Some(2)));
+    assert_eq!(a.film.rgba, run(&s, &frame(32, 2, Some(2))).film.rgba);
+    assert_eq!(run(&s, &frame(16, 1, None)).film.rgba, run(&s, &frame(16, 2, None)).film.rgba);
+    // And the map does something.
+    let plain = {
+        let mut p = s.clone();
+        p.textures = vec![vec![]];
+        run(&p, &frame(8, 1, Some(2)))
+    };
+    assert!(common::psnr(&a, &plain) < 40.0, "{}", common::psnr(&a, &plain));
 }
