@@ -306,6 +306,15 @@ fn a_normal_map_tilts_the_shading_normal_in_the_tangent_space_of_st() {
     for c in quadrants(&render_rgb(&scene)) {
         assert!((c.x - z).abs() < 1e-3, "{c} vs {z}");
     }
+    // The same card as a Catmull-Clark surface (planar: its limit is the card),
+    // its st refined with it: the same tilt.
+    let subdivided = material_quad(surface, "normal.png", texture)
+        .replace("uniform token subdivisionScheme = \"none\"", "uniform token subdivisionScheme = \"catmullClark\"");
+    let Loaded { scene, .. } = dir.0.load(&subdivided);
+    assert!(scene.meshes[0].triangles.len() > 8, "refined");
+    for c in quadrants(&render_rgb(&scene)) {
+        assert!((c.x - z).abs() < 1e-3, "subdivided: {c} vs {z}");
+    }
     // Without the connection: 1.
     let Loaded { scene, .. } = dir.0.load(&material_quad("", "normal.png", texture));
     assert!((quadrants(&render_rgb(&scene))[0].x - 1.0).abs() < 1e-3);
