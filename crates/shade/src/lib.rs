@@ -9,7 +9,9 @@
 //!
 //! The material model is the subset of `UsdPreviewSurface` a fur renderer needs:
 //! Lambertian `diffuseColor`, a normalized Blinn-Phong lobe driven by `roughness`
-//! and `specularColor`, `emissiveColor`; hair uses Kajiya-Kay (diffuse and specular
+//! and `specularColor`, `emissiveColor`, a tangent-space `normal` ([`normal_mapped`],
+//! applied by the renderer, which owns the tangent frames) and `opacityThreshold`
+//! ([`Material::covers`], decided by the renderer's visibility); hair uses Kajiya-Kay (diffuse and specular
 //! terms from the fibre tangent, Kajiya & Kay 1989). Lights are every `UsdLux` type
 //! ([`Light`], conventions in its module), with USD's `intensity * 2^exposure *
 //! color`. Shadows are the caller's: [`shade_sampled`] samples each light with extent
@@ -79,6 +81,15 @@ pub struct Material {
     /// `clearcoatRoughness`.
     pub clearcoat: f32,
     pub clearcoat_roughness: f32,
+    /// UsdPreviewSurface `normal`: the shading normal in the tangent space of the
+    /// surface's texture coordinates (x along increasing `s`, y along increasing
+    /// `t`, z the interpolated normal; [`normal_mapped`]). `(0, 0, 1)` leaves the
+    /// normal as it is; a normal map sets it per shading point ([`Input::Normal`]).
+    pub normal: Vec3,
+    /// UsdPreviewSurface `opacityThreshold`, in [0, 1]: above 0 the surface is a
+    /// cutout, present where its opacity is at least the threshold and absent
+    /// elsewhere (decided by the renderer's visibility, like `opacity`).
+    pub opacity_threshold: f32,
 }
 
 impl Default for Material {
@@ -92,6 +103,8 @@ impl Default for Material {
             emissive: Vec3::ZERO,
             clearcoat: 0.0,
             clearcoat_roughness: 0.01,
+            normal: Vec3::Z,
+            opacity_threshold: 0.0,
         }
     }
 }
@@ -118,6 +131,9 @@ pub enum Input {
     /// Texture coordinates (`st`, the first two components), which the material's
     /// [`TextureInput`]s read; not itself a material input.
     St,
+    /// `normal`: a tangent-space normal (a normal map, typically a texture scaled
+    /// by 2 and biased by -1), see [`Material::normal`].
+    Normal,
 }
 
 /// A material input read from a texture (UsdUVTexture): the texture looked up at the
@@ -164,6 +180,7 @@ impl Material {
                 Input::Emissive => m.emissive = v,
                 Input::Roughness => m.roughness = v.x.clamp(0.0, 1.0),
                 Input::Metallic => metallic = Some(v.x.clamp(0.0, 1.0)),
+                Input::Normal => m.normal = v,
                 Input::Opacity | Input::St => {}
             }
         }
@@ -174,12 +191,48 @@ impl Material {
         m
     }
 
+    /// Whether the material's visibility needs a test per sample beyond the corner
+    /// opacities: a cutout ([`Material::opacity_threshold`] above 0).
+    #[must_use]
+    pub fn is_cutout(&self) -> bool {
+        self.opacity_threshold > 0.0
+    }
+
+    /// Whether a sample of opacity `opacity` whose stochastic cutoff is `cutoff`
+    /// (uniform in [0, 1)) sees the surface: a cutout where the opacity is at least
+    /// the threshold, else where the opacity exceeds the cutoff (so that a share
+    /// `opacity` of the samples do).
+    #[must_use]
+    pub fn covers(&self, opacity: f32, cutoff: f32) -> bool {
+        if self.is_cutout() { opacity >= self.opacity_threshold } else { opacity > cutoff }
+    }
+
     /// Blinn-Phong exponent for the roughness (alpha = roughness^2, n = 2/alpha^2 - 2).
     #[must_use]
     pub fn specular_exponent(&self) -> f32 {
         let alpha = (self.roughness * self.roughness).clamp(1e-3, 1.0);
         (2.0 / (alpha * alpha) - 2.0).max(0.0)
     }
+}
+
+/// The shading normal that the tangent-space normal `mapped` (UsdPreviewSurface
+/// `normal`) gives at a point with unit normal `normal`, texture tangent `tangent`
+/// (the direction of increasing `s`) and bitangent sign `sign` (the direction of
+/// increasing `t` is `sign * normal x tangent`). The tangent is made orthogonal to
+/// the normal first (Gram-Schmidt), as MikkTSpace's consumers do; a tangent along
+/// the normal, or a zero `mapped`, leaves the normal unchanged.
+///
+/// ```
+/// use glam::Vec3;
+/// // A map tilting the normal 45 degrees towards +s.
+/// let n = streak_shade::normal_mapped(Vec3::Z, Vec3::X, 1.0, Vec3::new(1.0, 0.0, 1.0));
+/// assert!((n - Vec3::new(1.0, 0.0, 1.0).normalize()).length() < 1e-6);
+/// ```
+#[must_use]
+pub fn normal_mapped(normal: Vec3, tangent: Vec3, sign: f32, mapped: Vec3) -> Vec3 {
+    let Some(t) = (tangent - normal * normal.dot(tangent)).try_normalize() else { return normal };
+    let b = normal.cross(t) * if sign < 0.0 { -1.0 } else { 1.0 };
+    (t * mapped.x + b * mapped.y + normal * mapped.z).try_normalize().unwrap_or(normal)
 }
 
 /// Whether the way from a point towards a light is blocked: the renderer's shadow
@@ -440,6 +493,25 @@ mod tests {
         let m = base.varied(&[(Input::Roughness, Vec3::splat(2.0)), (Input::Emissive, red)]);
         assert_eq!((m.roughness, m.emissive, m.specular), (1.0, red, base.specular));
         assert_eq!(base.varied(&[]), base);
+    }
+
+    #[test]
+    fn normal_maps_use_an_orthogonalized_tangent_and_the_bitangent_sign() {
+        let tilted = Vec3::new(0.6, 0.0, 0.8);
+        // A tangent leaning out of the surface is made orthogonal to the normal.
+        let n = normal_mapped(Vec3::Z, Vec3::new(2.0, 0.0, 1.0), 1.0, tilted);
+        assert!((n - tilted).length() < 1e-6, "{n}");
+        // y follows normal x tangent, flipped by a negative sign.
+        let up = Vec3::new(0.0, 0.6, 0.8);
+        assert!((normal_mapped(Vec3::Z, Vec3::X, 1.0, up) - up).length() < 1e-6);
+        assert!((normal_mapped(Vec3::Z, Vec3::X, -1.0, up) - Vec3::new(0.0, -0.6, 0.8)).length() < 1e-6);
+        // Not normalized input is normalized; degenerate input leaves the normal.
+        assert!((normal_mapped(Vec3::Z, Vec3::X, 1.0, tilted * 3.0) - tilted).length() < 1e-6);
+        assert_eq!(normal_mapped(Vec3::Z, Vec3::Z, 1.0, tilted), Vec3::Z);
+        assert_eq!(normal_mapped(Vec3::Z, Vec3::X, 1.0, Vec3::ZERO), Vec3::Z);
+        // A material's normal comes from its inputs.
+        let m = Material::default().varied(&[(Input::Normal, tilted)]);
+        assert_eq!((m.normal, Material::default().normal), (tilted, Vec3::Z));
     }
 
     #[test]

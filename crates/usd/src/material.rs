@@ -206,11 +206,41 @@ fn read_material(
     let clearcoat_roughness =
         read.scalar("clearcoatRoughness", None, fallback::CLEARCOAT_ROUGHNESS, warnings)?.clamp(0.0, 1.0);
     let opacity = read.scalar("opacity", Some(Input::Opacity), fallback::OPACITY, warnings)?.clamp(0.0, 1.0);
+    // opacityThreshold: "a value of 0.0 indicates that no masking is applied to the
+    // opacity input, while a value greater than 0.0 indicates that rendering of the
+    // surface is limited to the areas where the opacity is greater [or equal to]
+    // that value" (UsdPreviewSurface specification). streak makes those areas
+    // wholly present (a cutout, as masked materials render: see
+    // streak_render's coverage module). A threshold is a fraction of opacity: values
+    // outside [0, 1] are clamped, with a warning (a non-finite one is an error, as
+    // for every input).
+    let threshold = read.scalar("opacityThreshold", None, fallback::OPACITY_THRESHOLD, warnings)?;
+    let opacity_threshold = threshold.clamp(0.0, 1.0);
+    if opacity_threshold != threshold {
+        warnings.push(format!(
+            "{shader_path}: inputs:opacityThreshold {threshold} is outside [0, 1]; using {opacity_threshold}"
+        ));
+    }
+    // normal: "Expects normal in tangent space [(-1,-1,-1), (1,1,1)]" (the
+    // specification, which leaves the texture reader to scale and bias: usually a
+    // UsdUVTexture with scale 2 and bias -1). The specification names no tangent
+    // basis; streak takes the common one (MikkTSpace's, glTF's): x along increasing
+    // s, y along increasing t, z the surface normal (streak_shade::normal_mapped).
+    let normal = read.color("normal", Input::Normal, Vec3::from_array(fallback::NORMAL), warnings)?;
     warnings.append(&mut read.warnings.borrow_mut());
     let primvars = read.primvars.into_inner();
     let textures = read.textures.into_inner();
-    let material =
-        Material { model: Model::Surface, diffuse, specular, roughness, emissive, clearcoat, clearcoat_roughness };
+    let material = Material {
+        model: Model::Surface,
+        diffuse,
+        specular,
+        roughness,
+        emissive,
+        clearcoat,
+        clearcoat_roughness,
+        normal,
+        opacity_threshold,
+    };
     Ok(Some(ReadMaterial { material, primvars, textures, opacity }))
 }
 
