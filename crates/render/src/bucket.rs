@@ -755,14 +755,22 @@ fn shade_points(
     let lights = lights.as_ref();
     let textures = prepared.scene.meshes[tri.mesh as usize].material;
     let textures = prepared.scene.textures.get(textures).map_or(&[][..], Vec::as_slice);
-    // Texture coordinates per unit of world space across this triangle (isotropic).
-    let st_per_world = match (textures.is_empty(), c.inputs.st()) {
+    // Texture coordinates per unit of world space across this triangle (isotropic),
+    // and its world area.
+    let (st_per_world, area) = match (textures.is_empty(), c.inputs.st()) {
         (false, Some(st)) => {
             let st_area = (st[1] - st[0]).perp_dot(st[2] - st[0]).abs();
             let world_area = (c.p[1] - c.p[0]).cross(c.p[2] - c.p[0]).length();
-            if world_area > 0.0 { (st_area / world_area).sqrt() } else { 0.0 }
+            if world_area > 0.0 {
+                ((st_area / world_area).sqrt(), 0.5 * world_area)
+            } else {
+                // A shared node (its corners coincide: a vertex, or a point of an
+                // edge): the mesh's scale, the same whichever triangle shades it.
+                let scale = prepared.texel_scales.get(tri.mesh as usize).copied().flatten();
+                scale.map_or((0.0, 0.0), |s| (s.st_per_world, s.mean_area))
+            }
         }
-        _ => 0.0,
+        _ => (0.0, 0.0),
     };
     for (index, (b, o)) in points.iter().zip(out.iter_mut()).enumerate() {
         let point = shading_point(eye, c, *b);
@@ -777,10 +785,9 @@ fn shade_points(
             };
             let pixels = match moment {
                 Moment::Time(_) => 1.0,
-                Moment::Shade => prepared.shading_footprint.unwrap_or_else(|| {
-                    let world_area = 0.5 * (c.p[1] - c.p[0]).cross(c.p[2] - c.p[0]).length();
-                    world_area.sqrt() / per_pixel / prepared.fixed_segments as f32
-                }),
+                Moment::Shade => prepared
+                    .shading_footprint
+                    .unwrap_or_else(|| area.sqrt() / per_pixel / prepared.fixed_segments as f32),
             };
             st_per_world * per_pixel * pixels
         } else {

@@ -14,6 +14,19 @@ use streak_raster::{BucketGrid, LinearVertex, Projection};
 use streak_scene::{Camera, Input, Mesh, Scene};
 use streak_trajectory::PointEvaluator;
 
+/// A textured mesh's scale at the shading moment: `st` units per world unit
+/// (isotropic: the square root of `st` area over world area, summed over its
+/// triangles) and the mean world area of its triangles.
+///
+/// A frame-cache node on a shared vertex or edge belongs to no one triangle, and
+/// its colour must not depend on which triangle shades it: its texture footprint
+/// comes from these, not from the asking triangle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct TexelScale {
+    pub st_per_world: f32,
+    pub mean_area: f32,
+}
+
 /// One mesh at one moment.
 #[derive(Debug, Clone)]
 pub(crate) struct MeshFrame<'s> {
@@ -169,6 +182,9 @@ pub(crate) struct Prepared<'s> {
     pub shading_footprint: Option<f32>,
     /// Segments per edge of a fixed level's subtriangles.
     pub fixed_segments: u32,
+    /// Undersampled: per textured mesh with `st`, its texture density and mean
+    /// triangle at the shading moment, for the nodes no single triangle owns.
+    pub texel_scales: Vec<Option<TexelScale>>,
     /// Per mesh, what decides its coverage beyond corner opacities (cutouts,
     /// textured opacity); `None` for most.
     pub coverage: Vec<Option<crate::coverage::MeshCoverage<'s>>>,
@@ -260,6 +276,7 @@ impl<'s> Prepared<'s> {
             shade_lights: Vec::new(),
             lights: scene.lights_at(&camera, camera_time(0.5)),
             shading_footprint: options.shading_rate,
+            texel_scales: Vec::new(),
             fixed_segments: options.level.segments().max(1),
             cutouts: false,
             coverage,
@@ -292,6 +309,9 @@ impl<'s> Prepared<'s> {
                 }
                 None => prepared.levels = vec![options.level; prepared.triangles.len()],
             }
+        }
+        if options.shading == crate::ShadingMode::Undersampled {
+            prepared.texel_scales = prepared.texel_scales();
         }
         let bounds = prepared.linearize_and_bound(options.motion_tolerance);
         prepared.bin(&bounds, options.filter.radius);
@@ -349,6 +369,42 @@ impl<'s> Prepared<'s> {
             })
             .collect();
         (levels, areas)
+    }
+
+    /// Per mesh whose material reads textures and that has `st`: its [`TexelScale`]
+    /// at the shading moment.
+    fn texel_scales(&self) -> Vec<Option<TexelScale>> {
+        let (mut st_area, mut world_area, mut count) = (
+            vec![0f64; self.scene.meshes.len()],
+            vec![0f64; self.scene.meshes.len()],
+            vec![0u32; self.scene.meshes.len()],
+        );
+        let st_of = |m: usize| {
+            let mesh = &self.scene.meshes[m];
+            let textured = self.scene.textures.get(mesh.material).is_some_and(|t| !t.is_empty());
+            textured.then(|| mesh.inputs.iter().find(|i| i.input == Input::St)).flatten()
+        };
+        for t in &self.triangles {
+            let m = t.mesh as usize;
+            let Some(st) = st_of(m) else { continue };
+            let f = &self.shade_frames[m];
+            let p = t.vertices.map(|v| f.world_from_object.transform_point3(f.points.eval(v as usize)));
+            let s = t.vertices.map(|v| st.values.get(v as usize).map_or(glam::Vec2::ZERO, |x| x.truncate()));
+            let area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length();
+            if area.is_finite() && area > 0.0 {
+                st_area[m] += f64::from(0.5 * (s[1] - s[0]).perp_dot(s[2] - s[0]).abs());
+                world_area[m] += f64::from(area);
+                count[m] += 1;
+            }
+        }
+        (0..self.scene.meshes.len())
+            .map(|m| {
+                (count[m] > 0 && world_area[m] > 0.0).then(|| TexelScale {
+                    st_per_world: (st_area[m] / world_area[m]).sqrt() as f32,
+                    mean_area: (world_area[m] / f64::from(count[m])) as f32,
+                })
+            })
+            .collect()
     }
 
     /// Numbers the edges of every triangle: an edge shared by two triangles (the
