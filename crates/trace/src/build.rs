@@ -261,16 +261,23 @@ impl Bins {
     }
 }
 
+/// Subsets larger than this are binned along one axis.
+const ONE_AXIS_ABOVE: usize = 1 << 10;
+
 /// Subsets at least this large are binned in parallel chunks of this size.
 const PARALLEL_BINNING: usize = 1 << 16;
 
 /// The cheapest binned split over all three axes, binned in one pass: (SAH cost,
 /// axis, last bin of the left side), or `None` when the centroids do not spread.
 fn sah_split(records: &[Record], centroids: Aabb) -> Option<(f64, usize, usize)> {
+    // Large subsets are binned along their widest centroid axis only: a third of
+    // the work where the build spends most, for splits about as good.
+    let widest = (centroids.hi - centroids.lo).max_position();
     let mapping: [Option<(f32, f32)>; 3] = std::array::from_fn(|axis| {
         let extent = centroids.hi[axis] - centroids.lo[axis];
         let (lo, scale) = bin_mapping(centroids, axis);
-        (extent > 0.0 && extent.is_finite() && scale.is_finite()).then_some((lo, scale))
+        let binned = records.len() <= ONE_AXIS_ABOVE || axis == widest;
+        (binned && extent > 0.0 && extent.is_finite() && scale.is_finite()).then_some((lo, scale))
     });
     if mapping.iter().all(Option::is_none) {
         return None;
@@ -321,14 +328,22 @@ fn sah_split(records: &[Record], centroids: Aabb) -> Option<(f64, usize, usize)>
 
 /// Moves the records for which `left` holds to the front; returns how many there are.
 fn partition(records: &mut [Record], left: impl Fn(&Record) -> bool) -> usize {
-    let mut i = 0;
-    for j in 0..records.len() {
-        if left(&records[j]) {
-            records.swap(i, j);
+    // From both ends (Hoare): each record is moved at most once.
+    let (mut i, mut j) = (0, records.len());
+    loop {
+        while i < j && left(&records[i]) {
             i += 1;
         }
+        while i < j && !left(&records[j - 1]) {
+            j -= 1;
+        }
+        if i + 1 >= j {
+            return i;
+        }
+        records.swap(i, j - 1);
+        i += 1;
+        j -= 1;
     }
-    i
 }
 
 /// An eight-wide node before its boxes are laid out: children are references as in

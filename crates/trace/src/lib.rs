@@ -32,9 +32,10 @@
 //! Hierarchies", 2007) whose cost is the sum of the start and end boxes' areas, so
 //! a split is good over the whole segment. Areas are summed in double precision
 //! (huge coordinates must not overflow). The build moves each triangle's bounds and
-//! centroid with its id (in SIMD lanes), so every level reads them in order, and
-//! bins subsets of more than 2^17 triangles in parallel chunks (bins are sums: the
-//! tree does not depend on the chunking). The binary tree is then collapsed into
+//! centroid with its id (in SIMD lanes), so every level reads them in order, bins
+//! subsets of more than 1024 triangles along their widest centroid axis only, and
+//! those of more than 2^17 in parallel chunks (bins are sums: the tree does not
+//! depend on the chunking). The binary tree is then collapsed into
 //! eight-wide nodes (each node keeps opening its child of largest area) whose child
 //! boxes are stored as structure-of-arrays planes, so one node visit tests eight
 //! boxes as two groups of four with SIMD `Vec4` arithmetic: fewer, larger nodes
