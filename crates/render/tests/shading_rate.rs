@@ -111,7 +111,7 @@ fn on_dense_fur_auto_costs_about_level_one_and_looks_no_worse() {
     // auto, and rightly: level 1 smears the body's shadows.) The ball stands still
     // here, so that no turn of the ball blurs the reference: level 1's coarse
     // Gouraud shading of the body imitates that blur, and on this ball moving it
-    // scores 0.13 dB above auto (on the moving `fur_ball_20k`, auto is 0.006 dB
+    // scores 0.13 dB above auto (on the moving `fur_ball_20k`, auto is 0.001 dB
     // above level 1).
     let mut s = streak_scene::builtin::fur_ball_with(24_000);
     s.motion_blur = false;

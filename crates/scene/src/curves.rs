@@ -136,7 +136,8 @@ pub struct RibbonView {
     pub camera_from_world: Mat4,
     /// `None`: no measure of pixels; cubic segments get [`UNMEASURED_STEPS`] steps.
     pub projection: Option<Projection>,
-    /// The length of a tessellated piece on screen, in pixels.
+    /// The longest a tessellated piece may be on screen (its projected chord), in
+    /// pixels.
     pub segment_pixels: f32,
 }
 
@@ -329,8 +330,16 @@ impl Curves {
                                 let u = k as f32 / MEASURE_STEPS as f32;
                                 let p = camera_from_object.transform_point3(self.eval(curve, &at, s, u).0);
                                 if let Some(q) = previous {
-                                    let mid: Vec3 = (p + q) * 0.5;
-                                    pixels += (p - q).length() * projection.pixels_per_unit(-mid.z);
+                                    // On screen: the projected chord (a piece seen end-on
+                                    // is short there), else, off the depth range, its
+                                    // length at its depth.
+                                    pixels += match (projection.project(p), projection.project(q)) {
+                                        (Some(a), Some(b)) => (a.truncate() - b.truncate()).length(),
+                                        _ => {
+                                            let mid: Vec3 = (p + q) * 0.5;
+                                            (p - q).length() * projection.pixels_per_unit(-mid.z)
+                                        }
+                                    };
                                 }
                                 previous = Some(p);
                             }
