@@ -27,6 +27,32 @@ pub(crate) struct TexelScale {
     pub mean_area: f32,
 }
 
+/// Hashes an edge's two vertex ids (one `u64`) for [`Prepared::number_edges`]:
+/// a multiply and a shift, where the standard SipHash spent most of an
+/// undersampled frame's preparation on a million-triangle mesh.
+#[derive(Debug, Default)]
+struct EdgeHasher(u64);
+
+impl std::hash::Hasher for EdgeHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+
+    fn write_u64(&mut self, x: u64) {
+        // Fibonacci hashing: the multiply mixes every bit upwards, the shift brings the
+        // high bits back down (the table takes its bucket from the low bits and a tag
+        // from the high ones).
+        let h = (self.0 ^ x).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        self.0 = h ^ (h >> 29);
+    }
+}
+
 /// One mesh at one moment.
 #[derive(Debug, Clone)]
 pub(crate) struct MeshFrame<'s> {
@@ -410,8 +436,8 @@ impl<'s> Prepared<'s> {
     /// Numbers the edges of every triangle: an edge shared by two triangles (the
     /// same two vertices of one mesh) gets one id.
     fn number_edges(&mut self) {
-        let mut ids: std::collections::HashMap<(u32, u32), u32> =
-            std::collections::HashMap::with_capacity(self.triangles.len() * 3 / 2);
+        let mut ids: std::collections::HashMap<u64, u32, std::hash::BuildHasherDefault<EdgeHasher>> =
+            std::collections::HashMap::with_capacity_and_hasher(self.triangles.len() * 3 / 2, Default::default());
         self.edges = self
             .triangles
             .iter()
@@ -420,7 +446,7 @@ impl<'s> Prepared<'s> {
                 let [a, b, c] = t.vertices.map(|v| base + v);
                 [(a, b), (b, c), (c, a)].map(|(p, q)| {
                     let next = ids.len() as u32;
-                    *ids.entry((p.min(q), p.max(q))).or_insert(next)
+                    *ids.entry(u64::from(p.min(q)) << 32 | u64::from(p.max(q))).or_insert(next)
                 })
             })
             .collect();
