@@ -641,58 +641,79 @@ impl<'s> Prepared<'s> {
     /// allows; returns each global vertex's raster bounds over the shutter (as
     /// rendered), or an empty box when it is never in front of the camera.
     fn linearize_and_bound(&mut self, tolerance: f32) -> Vec<(Vec2, Vec2)> {
+        use rayon::prelude::*;
         let empty = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
+        let bound = |points: &mut dyn Iterator<Item = Vec3>| {
+            points.fold(empty, |b, p| (b.0.min(p.truncate()), b.1.max(p.truncate())))
+        };
         let mut bounds = Vec::with_capacity(*self.vertex_offset.last().unwrap_or(&0) as usize);
         let mut knot_start = Vec::new();
         let mut knots = Vec::new();
-        let mut path: Vec<Vec3> = Vec::with_capacity(self.keys as usize);
         let mut still = Vec::with_capacity(bounds.capacity());
+        /// A run of one mesh's vertices, linearized on one thread.
+        #[derive(Default)]
+        struct Run {
+            /// Per vertex: the bounds of its exact path (NaN where it leaves the
+            /// depth range) and of its polyline.
+            bounds: Vec<((Vec2, Vec2), (Vec2, Vec2))>,
+            still: Vec<bool>,
+            /// Per vertex, where its knots start in `knots`.
+            starts: Vec<u32>,
+            knots: Vec<Knot>,
+            /// Every vertex stays in the depth range.
+            valid: bool,
+        }
+        const RUN: usize = 4096;
         for (mi, mesh) in self.scene.meshes.iter().enumerate() {
-            let mesh_knots = knots.len();
-            let mesh_starts = knot_start.len();
-            let mut linear = tolerance > 0.0;
-            for v in 0..mesh.points.len() as u32 {
-                path.clear();
-                let mut b = empty;
-                let mut valid = true;
-                for k in 0..self.keys {
-                    match self.exact_position(mi, v, k) {
-                        Some(p) => {
-                            b = (b.0.min(p.truncate()), b.1.max(p.truncate()));
-                            path.push(p);
+            let n = mesh.points.len();
+            let this = &*self;
+            let runs: Vec<Run> = (0..n.div_ceil(RUN))
+                .into_par_iter()
+                .map(|r| {
+                    let mut run = Run { valid: true, ..Run::default() };
+                    let mut path: Vec<Vec3> = Vec::with_capacity(this.keys as usize);
+                    for v in r * RUN..n.min((r + 1) * RUN) {
+                        path.clear();
+                        let mut valid = true;
+                        for k in 0..this.keys {
+                            match this.exact_position(mi, v as u32, k) {
+                                Some(p) => path.push(p),
+                                None => valid = false,
+                            }
                         }
-                        None => valid = false,
+                        let exact = if valid { bound(&mut path.iter().copied()) } else { (Vec2::NAN, Vec2::NAN) };
+                        run.still.push(valid && path.iter().all(|p| *p == path[0]));
+                        run.starts.push(run.knots.len() as u32);
+                        let mut fitted = empty;
+                        if tolerance > 0.0 && valid {
+                            let first = run.knots.len();
+                            fit_path(&path, tolerance, &this.projection, &mut run.knots);
+                            fitted = bound(&mut run.knots[first..].iter().map(|k| k.position));
+                        }
+                        run.valid &= valid;
+                        run.bounds.push((exact, fitted));
                     }
-                }
-                // A vertex outside the depth range at some slice: its triangles are
-                // clipped there, and bound by their pieces when binned.
-                bounds.push(if valid { b } else { (Vec2::splat(f32::NAN), Vec2::splat(f32::NAN)) });
-                still.push(valid && path.iter().all(|p| *p == path[0]));
-                if linear && valid {
-                    knot_start.push(knots.len() as u32);
-                    fit_path(&path, tolerance, &self.projection, &mut knots);
+                    run
+                })
+                .collect();
+            // A vertex outside the depth range at some slice keeps its mesh exact: its
+            // triangles are clipped there, and bound by their pieces when binned.
+            let linear = tolerance > 0.0 && runs.iter().all(|r| r.valid);
+            self.linear[mi] = linear;
+            let mesh_knots = knots.len() as u32;
+            for run in runs {
+                still.extend(run.still);
+                if linear {
+                    // Rendered positions are the polyline's: bound those.
+                    let offset = knots.len() as u32;
+                    knot_start.extend(run.starts.iter().map(|s| offset + s));
+                    knots.extend(run.knots);
+                    bounds.extend(run.bounds.iter().map(|b| b.1));
                 } else {
-                    // A vertex that leaves the visible depth range: keep this mesh exact.
-                    linear = false;
+                    // Exact meshes keep empty knot ranges so global indexing still works.
+                    knot_start.extend(std::iter::repeat_n(mesh_knots, run.bounds.len()));
+                    bounds.extend(run.bounds.iter().map(|b| b.0));
                 }
-            }
-            if linear {
-                self.linear[mi] = true;
-                // Rendered positions are the polyline's: bound those.
-                let first = self.vertex_offset[mi] as usize;
-                for v in 0..mesh.points.len() {
-                    let end = knot_start.get(mesh_starts + v + 1).map_or(knots.len(), |&e| e as usize);
-                    let mut b = empty;
-                    for kn in &knots[knot_start[mesh_starts + v] as usize..end] {
-                        b = (b.0.min(kn.position.truncate()), b.1.max(kn.position.truncate()));
-                    }
-                    bounds[first + v] = b;
-                }
-            } else {
-                knots.truncate(mesh_knots);
-                knot_start.truncate(mesh_starts);
-                // Exact meshes keep empty knot ranges so global indexing still works.
-                knot_start.extend(std::iter::repeat_n(mesh_knots as u32, mesh.points.len()));
             }
         }
         knot_start.push(knots.len() as u32);
