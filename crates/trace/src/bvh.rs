@@ -99,15 +99,35 @@ impl Bvh {
                 .collect();
             Trees::Static(static_tree(&geometry, build_tree(&prims, valid)))
         } else {
+            // One topology, built over the middle segment and refitted to every
+            // segment's bounds: a build costs a binned SAH sweep per level, a refit
+            // one pass; triangles that are near at the middle of the shutter stay
+            // near over it, so the refitted boxes stay tight.
+            let segment_prims = |s: usize| -> Vec<LinearBounds> {
+                geometry
+                    .triangles()
+                    .par_iter()
+                    .map(|&t| LinearBounds { start: key_bounds(t, s), end: key_bounds(t, s + 1) })
+                    .collect()
+            };
+            let middle = geometry.segment_count() / 2;
+            let mut ids = valid;
+            let binary = (!ids.is_empty()).then(|| {
+                let prims = segment_prims(middle);
+                let centroids = build::centroids(&prims);
+                build::build(build::Prims { bounds: &prims, centroids: &centroids }, &mut ids, 0, 0)
+            });
             let trees = (0..geometry.segment_count())
                 .into_par_iter()
                 .map(|s| {
-                    let prims: Vec<LinearBounds> = geometry
-                        .triangles()
-                        .par_iter()
-                        .map(|&t| LinearBounds { start: key_bounds(t, s), end: key_bounds(t, s + 1) })
-                        .collect();
-                    motion_tree(&geometry, s, build_tree(&prims, valid.clone()))
+                    let collapsed = match &binary {
+                        None => Collapsed { wide: Vec::new(), root: NONE, depth: 0, ids: Vec::new() },
+                        Some(binary) => {
+                            let prims = segment_prims(s);
+                            collapsed(&build::refit(binary, &ids, &prims), ids.clone())
+                        }
+                    };
+                    motion_tree(&geometry, s, collapsed)
                 })
                 .collect();
             Trees::Motion(trees)

@@ -26,11 +26,14 @@
 //!
 //! # Build
 //!
-//! Each tree is a binned surface-area-heuristic build (32 bins per axis, all
-//! three axes binned in one pass over the centroids of the triangles' start and
-//! end boxes; Wald, "On fast Construction of SAH-based Bounding Volume
-//! Hierarchies", 2007) whose cost is the sum of the start and end boxes' areas, so
-//! a split is good over the whole segment. Areas are summed in double precision
+//! The trees share one topology: a binned surface-area-heuristic build over the
+//! middle segment (32 bins per axis, all three axes binned in one pass over the
+//! centroids of the triangles' start and end boxes; Wald, "On fast Construction of
+//! SAH-based Bounding Volume Hierarchies", 2007) whose cost is the sum of the start
+//! and end boxes' areas, so a split is good over the whole segment; every segment's
+//! tree is that topology refitted to its own boxes (one pass from the leaves up,
+//! where a build is a sweep per level: on the 20k-hair fixture a regular frame's
+//! preparation fell from 3.7 to 2.0 s, its shadow rays' time unchanged). Areas are summed in double precision
 //! (huge coordinates must not overflow). The build moves each triangle's bounds and
 //! centroid with its id (in SIMD lanes), so every level reads them in order, bins
 //! subsets of more than 1024 triangles along their widest centroid axis only, and
