@@ -647,15 +647,15 @@ impl<'s> Prepared<'s> {
             points.fold(empty, |b, p| (b.0.min(p.truncate()), b.1.max(p.truncate())))
         };
         let mut bounds = Vec::with_capacity(*self.vertex_offset.last().unwrap_or(&0) as usize);
-        let mut knot_start = Vec::new();
+        let mut knot_start: Vec<u32> = Vec::new();
         let mut knots = Vec::new();
         let mut still = Vec::with_capacity(bounds.capacity());
         /// A run of one mesh's vertices, linearized on one thread.
         #[derive(Default)]
         struct Run {
-            /// Per vertex: the bounds of its exact path (NaN where it leaves the
-            /// depth range) and of its polyline.
-            bounds: Vec<((Vec2, Vec2), (Vec2, Vec2))>,
+            /// Per vertex, the bounds of its exact path (NaN where it leaves the
+            /// depth range).
+            bounds: Vec<(Vec2, Vec2)>,
             still: Vec<bool>,
             /// Per vertex, where its knots start in `knots`.
             starts: Vec<u32>,
@@ -663,57 +663,76 @@ impl<'s> Prepared<'s> {
             /// Every vertex stays in the depth range.
             valid: bool,
         }
+        // Runs of vertices, linearized in parallel a batch at a time and appended in
+        // order: the same knots as one thread makes, and no more memory in flight
+        // than a batch's.
         const RUN: usize = 4096;
+        const BATCH: usize = 64;
         for (mi, mesh) in self.scene.meshes.iter().enumerate() {
             let n = mesh.points.len();
-            let this = &*self;
-            let runs: Vec<Run> = (0..n.div_ceil(RUN))
-                .into_par_iter()
-                .map(|r| {
-                    let mut run = Run { valid: true, ..Run::default() };
-                    let mut path: Vec<Vec3> = Vec::with_capacity(this.keys as usize);
-                    for v in r * RUN..n.min((r + 1) * RUN) {
-                        path.clear();
-                        let mut valid = true;
-                        for k in 0..this.keys {
-                            match this.exact_position(mi, v as u32, k) {
-                                Some(p) => path.push(p),
-                                None => valid = false,
+            let (first, mesh_knots) = (bounds.len(), knots.len());
+            let mut linear = tolerance > 0.0;
+            let runs = n.div_ceil(RUN);
+            for batch in (0..runs).step_by(BATCH) {
+                let this = &*self;
+                let done: Vec<Run> = (batch..runs.min(batch + BATCH))
+                    .into_par_iter()
+                    .map(|r| {
+                        let mut run = Run { valid: true, ..Run::default() };
+                        let mut path: Vec<Vec3> = Vec::with_capacity(this.keys as usize);
+                        for v in r * RUN..n.min((r + 1) * RUN) {
+                            path.clear();
+                            let mut valid = true;
+                            for k in 0..this.keys {
+                                match this.exact_position(mi, v as u32, k) {
+                                    Some(p) => path.push(p),
+                                    None => valid = false,
+                                }
+                            }
+                            run.bounds.push(if valid {
+                                bound(&mut path.iter().copied())
+                            } else {
+                                (Vec2::NAN, Vec2::NAN)
+                            });
+                            run.still.push(valid && path.iter().all(|p| *p == path[0]));
+                            run.starts.push(run.knots.len() as u32);
+                            run.valid &= valid;
+                            if linear && valid {
+                                fit_path(&path, tolerance, &this.projection, &mut run.knots);
                             }
                         }
-                        let exact = if valid { bound(&mut path.iter().copied()) } else { (Vec2::NAN, Vec2::NAN) };
-                        run.still.push(valid && path.iter().all(|p| *p == path[0]));
-                        run.starts.push(run.knots.len() as u32);
-                        let mut fitted = empty;
-                        if tolerance > 0.0 && valid {
-                            let first = run.knots.len();
-                            fit_path(&path, tolerance, &this.projection, &mut run.knots);
-                            fitted = bound(&mut run.knots[first..].iter().map(|k| k.position));
-                        }
-                        run.valid &= valid;
-                        run.bounds.push((exact, fitted));
+                        run
+                    })
+                    .collect();
+                for run in done {
+                    // A vertex that leaves the visible depth range keeps its mesh exact:
+                    // its triangles are clipped there, and bound by their pieces when
+                    // binned.
+                    linear &= run.valid;
+                    bounds.extend(run.bounds);
+                    still.extend(run.still);
+                    if linear {
+                        let offset = knots.len() as u32;
+                        knot_start.extend(run.starts.iter().map(|s| offset + s));
+                        knots.extend(run.knots);
                     }
-                    run
-                })
-                .collect();
-            // A vertex outside the depth range at some slice keeps its mesh exact: its
-            // triangles are clipped there, and bound by their pieces when binned.
-            let linear = tolerance > 0.0 && runs.iter().all(|r| r.valid);
-            self.linear[mi] = linear;
-            let mesh_knots = knots.len() as u32;
-            for run in runs {
-                still.extend(run.still);
-                if linear {
-                    // Rendered positions are the polyline's: bound those.
-                    let offset = knots.len() as u32;
-                    knot_start.extend(run.starts.iter().map(|s| offset + s));
-                    knots.extend(run.knots);
-                    bounds.extend(run.bounds.iter().map(|b| b.1));
-                } else {
-                    // Exact meshes keep empty knot ranges so global indexing still works.
-                    knot_start.extend(std::iter::repeat_n(mesh_knots, run.bounds.len()));
-                    bounds.extend(run.bounds.iter().map(|b| b.0));
                 }
+            }
+            self.linear[mi] = linear;
+            if linear {
+                // Rendered positions are the polyline's: bound those.
+                knot_start.push(knots.len() as u32);
+                let polyline = |v: usize| {
+                    bound(&mut knots[knot_start[v] as usize..knot_start[v + 1] as usize].iter().map(|k| k.position))
+                };
+                let fitted: Vec<_> = (first..first + n).into_par_iter().map(polyline).collect();
+                bounds[first..first + n].copy_from_slice(&fitted);
+                knot_start.pop();
+            } else {
+                // Exact meshes keep empty knot ranges so global indexing still works.
+                knots.truncate(mesh_knots);
+                knot_start.truncate(first);
+                knot_start.extend(std::iter::repeat_n(mesh_knots as u32, n));
             }
         }
         knot_start.push(knots.len() as u32);
