@@ -44,40 +44,7 @@ impl Dir {
 /// from the lower left) and a material whose diffuse colour is the texture node's
 /// `rgb`, with `texture`'s extra inputs (wrap modes, ...).
 fn quad(st: &str, texture: &str) -> String {
-    format!(
-        r#"
-def Mesh "Card" (prepend apiSchemas = ["MaterialBindingAPI"]) {{
-    point3f[] points = [(-2, -1.5, 0), (2, -1.5, 0), (2, 1.5, 0), (-2, 1.5, 0)]
-    int[] faceVertexCounts = [4]
-    int[] faceVertexIndices = [0, 1, 2, 3]
-    uniform token subdivisionScheme = "none"
-    texCoord2f[] primvars:st = [{st}] (interpolation = "faceVarying")
-    rel material:binding = </Looks/Card>
-}}
-def Scope "Looks" {{
-    def Material "Card" {{
-        token outputs:surface.connect = </Looks/Card/Surface.outputs:surface>
-        def Shader "Surface" {{
-            uniform token info:id = "UsdPreviewSurface"
-            color3f inputs:diffuseColor.connect = </Looks/Card/Texture.outputs:rgb>
-            token outputs:surface
-        }}
-        def Shader "Texture" {{
-            uniform token info:id = "UsdUVTexture"
-            asset inputs:file = @quadrants.png@
-            float2 inputs:st.connect = </Looks/Card/St.outputs:result>
-            {texture}
-            float3 outputs:rgb
-        }}
-        def Shader "St" {{
-            uniform token info:id = "UsdPrimvarReader_float2"
-            string inputs:varname = "st"
-            float2 outputs:result
-        }}
-    }}
-}}
-"#
-    )
+    card(st, "color3f inputs:diffuseColor.connect = </Looks/Card/Texture.outputs:rgb>", "quadrants.png", texture)
 }
 
 fn render_rgb(scene: &Scene) -> Vec<Vec3> {
@@ -245,6 +212,13 @@ fn a_subdivided_card_keeps_its_texture_where_st_puts_it() {
 /// UsdPreviewSurface whose `surface` inputs (`inputs:...` lines, connections to
 /// `</Looks/Card/Texture.outputs:...>`) read `file` through `Texture`.
 fn material_quad(surface: &str, file: &str, texture: &str) -> String {
+    card(UNIT, &format!("color3f inputs:diffuseColor = (1, 1, 1)\n            {surface}"), file, texture)
+}
+
+/// The quad with `st` and a UsdPreviewSurface with the `surface` inputs, reading
+/// `file` through a UsdUVTexture with the `texture` inputs (its `st` from a
+/// primvar reader).
+fn card(st: &str, surface: &str, file: &str, texture: &str) -> String {
     format!(
         r#"
 def Mesh "Card" (prepend apiSchemas = ["MaterialBindingAPI"]) {{
@@ -252,7 +226,7 @@ def Mesh "Card" (prepend apiSchemas = ["MaterialBindingAPI"]) {{
     int[] faceVertexCounts = [4]
     int[] faceVertexIndices = [0, 1, 2, 3]
     uniform token subdivisionScheme = "none"
-    texCoord2f[] primvars:st = [{UNIT}] (interpolation = "faceVarying")
+    texCoord2f[] primvars:st = [{st}] (interpolation = "faceVarying")
     rel material:binding = </Looks/Card>
 }}
 def Scope "Looks" {{
@@ -260,7 +234,6 @@ def Scope "Looks" {{
         token outputs:surface.connect = </Looks/Card/Surface.outputs:surface>
         def Shader "Surface" {{
             uniform token info:id = "UsdPreviewSurface"
-            color3f inputs:diffuseColor = (1, 1, 1)
             {surface}
             token outputs:surface
         }}
