@@ -70,7 +70,7 @@ impl LinearBounds {
 
 /// Triangles in a leaf at most (a leaf reference keeps `count - 1` in 3 bits).
 pub(crate) const MAX_LEAF: usize = 4;
-const BINS: usize = 32;
+const BINS: usize = 16;
 /// Beyond this binary depth the build splits at the object median, so that the
 /// tree's depth (and the build's recursion) stays bounded whatever the input.
 const SAH_DEPTH: u32 = 200;

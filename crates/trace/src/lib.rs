@@ -27,7 +27,7 @@
 //! # Build
 //!
 //! The trees share one topology: a binned surface-area-heuristic build over the
-//! middle segment (32 bins per axis, all three axes binned in one pass over the
+//! middle segment (16 bins per axis, all three axes binned in one pass over the
 //! centroids of the triangles' start and end boxes; Wald, "On fast Construction of
 //! SAH-based Bounding Volume Hierarchies", 2007) whose cost is the sum of the start
 //! and end boxes' areas, so a split is good over the whole segment; every segment's
