@@ -400,34 +400,38 @@ impl<'s> Prepared<'s> {
     /// Per mesh whose material reads textures and that has `st`: its [`TexelScale`]
     /// at the shading moment.
     fn texel_scales(&self) -> Vec<Option<TexelScale>> {
-        let (mut st_area, mut world_area, mut count) = (
-            vec![0f64; self.scene.meshes.len()],
-            vec![0f64; self.scene.meshes.len()],
-            vec![0u32; self.scene.meshes.len()],
-        );
-        let st_of = |m: usize| {
-            let mesh = &self.scene.meshes[m];
-            let textured = self.scene.textures.get(mesh.material).is_some_and(|t| !t.is_empty());
-            textured.then(|| mesh.inputs.iter().find(|i| i.input == Input::St)).flatten()
-        };
+        // Per mesh: its `st` when its material reads textures.
+        let st: Vec<Option<&[Vec3]>> = self
+            .scene
+            .meshes
+            .iter()
+            .map(|mesh| {
+                let textured = self.scene.textures.get(mesh.material).is_some_and(|t| !t.is_empty());
+                let st = mesh.inputs.iter().find(|i| i.input == Input::St).map(|i| i.values.as_slice());
+                st.filter(|_| textured)
+            })
+            .collect();
+        // Per mesh: st area, world area, triangles.
+        let mut sums = vec![(0f64, 0f64, 0u32); self.scene.meshes.len()];
         for t in &self.triangles {
             let m = t.mesh as usize;
-            let Some(st) = st_of(m) else { continue };
+            let Some(st) = st[m] else { continue };
             let f = &self.shade_frames[m];
             let p = t.vertices.map(|v| f.world_from_object.transform_point3(f.points.eval(v as usize)));
-            let s = t.vertices.map(|v| st.values.get(v as usize).map_or(glam::Vec2::ZERO, |x| x.truncate()));
+            let s = t.vertices.map(|v| st.get(v as usize).map_or(glam::Vec2::ZERO, |x| x.truncate()));
             let area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length();
             if area.is_finite() && area > 0.0 {
-                st_area[m] += f64::from(0.5 * (s[1] - s[0]).perp_dot(s[2] - s[0]).abs());
-                world_area[m] += f64::from(area);
-                count[m] += 1;
+                let sum = &mut sums[m];
+                sum.0 += f64::from(0.5 * (s[1] - s[0]).perp_dot(s[2] - s[0]).abs());
+                sum.1 += f64::from(area);
+                sum.2 += 1;
             }
         }
-        (0..self.scene.meshes.len())
-            .map(|m| {
-                (count[m] > 0 && world_area[m] > 0.0).then(|| TexelScale {
-                    st_per_world: (st_area[m] / world_area[m]).sqrt() as f32,
-                    mean_area: (world_area[m] / f64::from(count[m])) as f32,
+        sums.into_iter()
+            .map(|(st_area, world_area, count)| {
+                (count > 0 && world_area > 0.0).then(|| TexelScale {
+                    st_per_world: (st_area / world_area).sqrt() as f32,
+                    mean_area: (world_area / f64::from(count)) as f32,
                 })
             })
             .collect()
