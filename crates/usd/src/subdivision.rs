@@ -234,12 +234,12 @@ pub(crate) fn refine(
         // (bilinear) in channels of their own, refined under `all`: by the surface
         // itself when no other channel needs the mesh's rule, else by a second
         // refinement of the same topology (its triangles are the surface's).
-        let mut linear_cage = Cage { face_varying: Vec::new(), ..cage.clone() };
+        let mut linear_channels: Vec<Vec<u32>> = Vec::new();
         let mut channel_of = Vec::with_capacity(primvars.len());
         for (_, _, values) in &primvars {
             channel_of.push(match values {
                 Refinable::FaceVarying { indices, linear, .. } => {
-                    let channels = if *linear { &mut linear_cage.face_varying } else { &mut cage.face_varying };
+                    let channels = if *linear { &mut linear_channels } else { &mut cage.face_varying };
                     Some(channels.iter().position(|c| c == indices).unwrap_or_else(|| {
                         channels.push(indices.clone());
                         channels.len() - 1
@@ -248,27 +248,26 @@ pub(crate) fn refine(
                 _ => None,
             });
         }
-        let only_linear = cage.face_varying.is_empty() && !linear_cage.face_varying.is_empty();
+        let only_linear = cage.face_varying.is_empty() && !linear_channels.is_empty();
         if only_linear {
-            cage.face_varying = std::mem::take(&mut linear_cage.face_varying);
+            cage.face_varying = std::mem::take(&mut linear_channels);
         }
         let all = Options { fvar_linear: FVarLinear::All, ..options };
-        let surface = match Surface::new(&cage, if only_linear { &all } else { &options }, levels) {
-            Ok(s) => s,
-            Err(e) => {
-                warnings.push(format!("{}: {e}; drawing the control mesh", mesh.path));
+        let refine = |cage: &Cage, options: &Options| {
+            Surface::new(cage, options, levels).map_err(|e| format!("{}: {e}; drawing the control mesh", mesh.path))
+        };
+        let surface = refine(&cage, if only_linear { &all } else { &options });
+        let linear_surface = if linear_channels.is_empty() {
+            Ok(None)
+        } else {
+            refine(&Cage { face_varying: linear_channels, ..cage.clone() }, &all).map(Some)
+        };
+        let (surface, linear_surface) = match (surface, linear_surface) {
+            (Ok(s), Ok(l)) => (s, l),
+            (Err(warning), _) | (_, Err(warning)) => {
+                warnings.push(warning);
                 continue;
             }
-        };
-        let linear_surface = match linear_cage.face_varying.is_empty() {
-            true => None,
-            false => match Surface::new(&linear_cage, &all, levels) {
-                Ok(s) => Some(s),
-                Err(e) => {
-                    warnings.push(format!("{}: {e}; drawing the control mesh", mesh.path));
-                    continue;
-                }
-            },
         };
         let points = &mesh.points;
         let times = points.times().to_vec();
