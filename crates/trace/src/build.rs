@@ -96,33 +96,13 @@ impl Binary {
     }
 }
 
-/// What the build knows of each triangle: its linear bounds and their centroid.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Prims<'a> {
-    pub bounds: &'a [LinearBounds],
-    pub centroids: &'a [Vec3],
-}
-
-impl Prims<'_> {
-    #[inline]
-    fn centroid(&self, id: u32) -> Vec3 {
-        self.centroids[id as usize]
-    }
-}
-
-/// Centroids of linear bounds: the mean of the start and end boxes' centres.
-pub(crate) fn centroids(bounds: &[LinearBounds]) -> Vec<Vec3> {
-    bounds.iter().map(|&b| b.start.center() * 0.5 + b.end.center() * 0.5).collect()
-}
-
-/// Builds over `ids` (reordered in place into leaf order); `start` is the offset
-/// of `ids` in the whole id array.
-pub(crate) fn build(prims: Prims<'_>, ids: &mut [u32], start: u32, depth: u32) -> Binary {
+/// Builds over the triangles `ids` with bounds `bounds[id]` (`ids` reordered in place
+/// into leaf order); `start` is the offset of `ids` in the whole id array.
+pub(crate) fn build(bounds: &[LinearBounds], ids: &mut [u32], start: u32, depth: u32) -> Binary {
     // The build reads each triangle's bounds and centroid at every level it passes:
     // kept beside the id and moved with it, they are read in order, not gathered
     // from all over the arrays (which, past the caches, was most of the time).
-    let mut records: Vec<Record> =
-        ids.iter().map(|&id| Record::new(prims.bounds[id as usize], prims.centroid(id), id)).collect();
+    let mut records: Vec<Record> = ids.iter().map(|&id| Record::new(bounds[id as usize], id)).collect();
     let tree = build_records(&mut records, start, depth);
     for (id, r) in ids.iter_mut().zip(&records) {
         *id = r.id;
@@ -140,7 +120,9 @@ struct Record {
 }
 
 impl Record {
-    fn new(b: LinearBounds, centroid: Vec3, id: u32) -> Self {
+    /// The centroid is the mean of the start and end boxes' centres.
+    fn new(b: LinearBounds, id: u32) -> Self {
+        let centroid = b.start.center() * 0.5 + b.end.center() * 0.5;
         Self { bounds: Bounds::from(b), centroid: centroid.into(), id }
     }
 }

@@ -114,8 +114,7 @@ impl Bvh {
             let mut ids = valid;
             let binary = (!ids.is_empty()).then(|| {
                 let prims = segment_prims(middle);
-                let centroids = build::centroids(&prims);
-                build::build(build::Prims { bounds: &prims, centroids: &centroids }, &mut ids, 0, 0)
+                build::build(&prims, &mut ids, 0, 0)
             });
             let trees = (0..geometry.segment_count())
                 .into_par_iter()
@@ -246,8 +245,7 @@ fn build_tree(prims: &[LinearBounds], mut ids: Vec<u32>) -> Collapsed {
     if ids.is_empty() {
         return Collapsed { wide: Vec::new(), root: NONE, depth: 0, ids };
     }
-    let centroids = build::centroids(prims);
-    let binary = build::build(build::Prims { bounds: prims, centroids: &centroids }, &mut ids, 0, 0);
+    let binary = build::build(prims, &mut ids, 0, 0);
     collapsed(&binary, ids)
 }
 
