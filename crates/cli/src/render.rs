@@ -68,6 +68,10 @@ pub struct RenderArgs {
     /// about `--shading-rate` pixels).
     #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u8).range(0..=12))]
     pub(crate) dice_max: u8,
+    /// Longest piece, in pixels on screen, that cubic curves (hair) are cut into;
+    /// bent parts are cut finer, to stay within 0.1 px of the curve.
+    #[arg(long, default_value_t = streak_scene::SEGMENT_PIXELS, value_parser = parse_curve_segment)]
+    pub(crate) curve_segment: f32,
     /// When undersampled shading happens: open, center, close or a shutter fraction.
     #[arg(long, default_value = "center", value_parser = parse_shade_time)]
     pub(crate) shade_time: ShadeTime,
@@ -134,6 +138,7 @@ impl RenderArgs {
             level,
             shading_rate,
             dice_max,
+            curve_segment,
             shade_time,
             no_motion,
             no_shadows,
@@ -178,6 +183,7 @@ impl RenderArgs {
         );
         opt("--shading-rate", Some(shading_rate.to_string()));
         opt("--dice-max", Some(dice_max.to_string()));
+        opt("--curve-segment", Some(curve_segment.to_string()));
         opt(
             "--shade-time",
             Some(match shade_time {
@@ -217,6 +223,8 @@ impl RenderArgs {
             max_level: self.dice_max,
             resolution: self.res,
             shade_time: 0.5,
+            curve_segment: self.curve_segment,
+            curve_flatness: streak_scene::FLATNESS_PIXELS,
         }
     }
 }
@@ -281,6 +289,13 @@ fn parse_level(s: &str) -> Result<LevelArg, String> {
     match s.parse::<u8>() {
         Ok(l) if Level::new(l).is_some() => Ok(LevelArg::Fixed(l)),
         _ => Err(format!("expected auto or a level 0..=8, got '{s}'")),
+    }
+}
+
+fn parse_curve_segment(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(px) if px.is_finite() && px >= 0.01 => Ok(px),
+        _ => Err(format!("expected a length of at least 0.01 pixels, got '{s}'")),
     }
 }
 
@@ -417,8 +432,7 @@ impl Source {
         let frame = frame.map(check_frame).transpose()?;
         match self {
             Self::Usd(stage) => {
-                let options =
-                    streak_usd::LoadOptions { frame, camera: camera.map(str::to_owned), dicing, ..Default::default() };
+                let options = streak_usd::LoadOptions { frame, camera: camera.map(str::to_owned), dicing };
                 stage.load(&options).map(|l| l.scene).map_err(|e| e.to_string())
             }
             Self::Builtin => {

@@ -1,6 +1,7 @@
 //! Curves (hair) as ribbons: USD `BasisCurves` evaluated with their basis,
-//! tessellated to about a pixel per segment on screen, and widened into ribbons that
-//! face the camera or follow authored normals.
+//! tessellated into pieces at most [`SEGMENT_PIXELS`] long on screen and within
+//! [`FLATNESS_PIXELS`] of the curve, and widened into ribbons that face the camera or
+//! follow authored normals.
 //!
 //! The bases and wrap modes are UsdGeomBasisCurves' (see its schema documentation,
 //! "Segment Indexing" and "Cubic Vertex Interpolation"):
@@ -139,13 +140,32 @@ pub struct RibbonView {
     /// The longest a tessellated piece may be on screen (its projected chord), in
     /// pixels.
     pub segment_pixels: f32,
+    /// The farthest a piece may stray from the curve on screen, in pixels: curved
+    /// segments are cut finer than `segment_pixels` until each piece's chord is this
+    /// close to the curve.
+    pub flatness: f32,
 }
+
+/// The default longest piece on screen, in pixels. Four: on the 20k-hair fur ball
+/// (480x360, 16 spp) pieces of 4 px render within 0.03 dB of pieces of 1 px against
+/// a 256-spp reference in both shading modes, with a third of the triangles, and
+/// pieces of 8 px lose 0.15 dB undersampled.
+pub const SEGMENT_PIXELS: f32 = 4.0;
+
+/// The default flatness, in pixels: as `--motion-tolerance` for vertex paths.
+pub const FLATNESS_PIXELS: f32 = 0.1;
 
 impl RibbonView {
     /// Seen from `eye` (world space) at time code `time`, without a projection.
     #[must_use]
     pub fn from_eye(eye: Vec3, time: f64) -> Self {
-        Self { time, camera_from_world: Mat4::from_translation(-eye), projection: None, segment_pixels: 1.0 }
+        Self {
+            time,
+            camera_from_world: Mat4::from_translation(-eye),
+            projection: None,
+            segment_pixels: SEGMENT_PIXELS,
+            flatness: FLATNESS_PIXELS,
+        }
     }
 
     fn eye(&self) -> Vec3 {
@@ -310,6 +330,24 @@ impl Curves {
         Ok(())
     }
 
+    /// The largest second derivative of a segment on screen (pixels per unit of
+    /// parameter squared) from its points at `MEASURE_STEPS + 1` even parameters: the
+    /// second differences, and their linear extrapolation to the ends (a cubic's
+    /// second derivative is linear in the parameter). 0 where a point is off screen.
+    fn screen_bend(screen: &[Option<glam::Vec2>; MEASURE_STEPS + 1]) -> f32 {
+        let h2 = (MEASURE_STEPS * MEASURE_STEPS) as f32;
+        let second: Vec<Option<glam::Vec2>> = screen
+            .windows(3)
+            .map(|w| match (w[0], w[1], w[2]) {
+                (Some(a), Some(b), Some(c)) => Some((a - 2.0 * b + c) * h2),
+                _ => None,
+            })
+            .collect();
+        let ends = [(second[0], second[1]), (second[second.len() - 1], second[second.len() - 2])]
+            .map(|(a, b)| a.zip(b).map(|(a, b)| 2.0 * a - b));
+        second.iter().chain(&ends).flatten().fold(0.0f32, |m, d| m.max(d.length()))
+    }
+
     /// The parameters of the tessellation: per curve and segment, the number of
     /// steps, from the curve at the view's time.
     fn steps(&self, curves: &[Curve], view: &RibbonView) -> Vec<Vec<u32>> {
@@ -326,15 +364,18 @@ impl Curves {
                         (_, Some(projection)) => {
                             let mut pixels = 0.0f32;
                             let mut previous: Option<Vec3> = None;
+                            // The segment on screen at MEASURE_STEPS + 1 parameters.
+                            let mut screen = [None; MEASURE_STEPS + 1];
                             for k in 0..=MEASURE_STEPS {
                                 let u = k as f32 / MEASURE_STEPS as f32;
                                 let p = camera_from_object.transform_point3(self.eval(curve, &at, s, u).0);
+                                screen[k] = projection.project(p).map(|p| p.truncate());
                                 if let Some(q) = previous {
                                     // On screen: the projected chord (a piece seen end-on
                                     // is short there), else, off the depth range, its
                                     // length at its depth.
-                                    pixels += match (projection.project(p), projection.project(q)) {
-                                        (Some(a), Some(b)) => (a.truncate() - b.truncate()).length(),
+                                    pixels += match (screen[k], screen[k - 1]) {
+                                        (Some(a), Some(b)) => (a - b).length(),
                                         _ => {
                                             let mid: Vec3 = (p + q) * 0.5;
                                             (p - q).length() * projection.pixels_per_unit(-mid.z)
@@ -343,7 +384,12 @@ impl Curves {
                                 }
                                 previous = Some(p);
                             }
-                            let steps = (pixels / view.segment_pixels.max(1e-3)).ceil();
+                            let long = pixels / view.segment_pixels.max(1e-3);
+                            // A piece of parameter length h strays at most h^2 |P''| / 8
+                            // from the curve.
+                            let bend = Self::screen_bend(&screen);
+                            let flat = (bend / (8.0 * view.flatness.max(1e-3))).sqrt();
+                            let steps = long.max(flat).ceil();
                             if steps.is_finite() { (steps as u32).clamp(1, MAX_STEPS) } else { MAX_STEPS }
                         }
                     })
@@ -519,6 +565,73 @@ mod tests {
 
     fn line() -> Vec<Vec3> {
         vec![Vec3::ZERO, Vec3::Y, Vec3::new(0.0, 2.0, 0.0)]
+    }
+
+    /// A view from z = 10 through a 640x480 perspective camera.
+    fn measured_view(segment_pixels: f32, flatness: f32) -> (RibbonView, impl Fn(Vec3) -> glam::Vec2) {
+        let projection = Projection::new(640, 480, 50.0, 36.0, [0.1, 100.0]);
+        let camera_from_world = Mat4::from_translation(Vec3::new(0.0, 0.0, -10.0));
+        let view = RibbonView { time: 0.0, camera_from_world, projection: Some(projection), segment_pixels, flatness };
+        let screen =
+            move |p: Vec3| projection.project(camera_from_world.transform_point3(p)).expect("in view").truncate();
+        (view, screen)
+    }
+
+    /// A cubic Bezier at parameter `u`.
+    fn bezier(c: &[Vec3], u: f32) -> Vec3 {
+        let s = 1.0 - u;
+        c[0] * (s * s * s) + c[1] * (3.0 * u * s * s) + c[2] * (3.0 * u * u * s) + c[3] * (u * u * u)
+    }
+
+    #[test]
+    fn bent_pieces_stay_within_the_flatness_and_straight_ones_reach_the_segment_length() {
+        // A tight arch (about 200 px across, bending through 180 degrees) and a
+        // straight segment as long.
+        let arch = vec![Vec3::new(-1.0, 0.0, 0.0), Vec3::new(-1.0, 1.3, 0.0), Vec3::new(1.0, 1.3, 0.0), Vec3::X];
+        let straight = vec![Vec3::new(-1.0, 0.0, 0.0), Vec3::new(-0.3, 0.0, 0.0), Vec3::new(0.3, 0.0, 0.0), Vec3::X];
+        for flatness in [0.1f32, 0.02] {
+            let (view, screen) = measured_view(4.0, flatness);
+            let pieces = |c: &[Vec3]| {
+                let m = strand(Basis::Bezier, Wrap::Nonperiodic, c.to_vec()).to_ribbons(&view).expect("valid curves");
+                m.triangles.len() / 2
+            };
+            // Every piece's chord on screen is within the flatness of the curve.
+            let n = pieces(&arch);
+            let mut worst = 0.0f32;
+            for j in 0..n {
+                let (u0, u1) = (j as f32 / n as f32, (j + 1) as f32 / n as f32);
+                let (a, b) = (screen(bezier(&arch, u0)), screen(bezier(&arch, u1)));
+                for k in 0..=32 {
+                    let p = screen(bezier(&arch, u0 + (u1 - u0) * k as f32 / 32.0));
+                    let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+                    worst = worst.max((p - (a + (b - a) * t)).length());
+                }
+            }
+            assert!(worst <= flatness * 1.05, "{n} pieces stray {worst} px (flatness {flatness})");
+            // ... and not needlessly many: half as many would stray past it.
+            let length: f32 = (0..256)
+                .map(|k| {
+                    (screen(bezier(&arch, (k + 1) as f32 / 256.0)) - screen(bezier(&arch, k as f32 / 256.0))).length()
+                })
+                .sum();
+            assert!(n as f32 > length / 4.0, "{n} pieces along {length} px");
+            let half = n / 2;
+            let stray = (0..half)
+                .map(|j| {
+                    let (u0, u1) = (j as f32 / half as f32, (j + 1) as f32 / half as f32);
+                    let (a, b) = (screen(bezier(&arch, u0)), screen(bezier(&arch, u1)));
+                    let p = screen(bezier(&arch, 0.5 * (u0 + u1)));
+                    let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+                    (p - (a + (b - a) * t)).length()
+                })
+                .fold(0.0f32, f32::max);
+            assert!(stray > flatness, "{half} pieces stray only {stray} px");
+
+            // A straight segment is cut by length alone: 4 px pieces.
+            let (a, b) = (screen(straight[0]), screen(straight[3]));
+            let expected = ((b - a).length() / 4.0).ceil() as usize;
+            assert_eq!(pieces(&straight), expected, "straight: {} px", (b - a).length());
+        }
     }
 
     #[test]

@@ -19,7 +19,10 @@ pub mod builtin;
 mod curves;
 mod normals;
 
-pub use curves::{Basis, CurvePrimvar, Curves, Interpolation, MAX_STEPS, RibbonView, UNMEASURED_STEPS, Wrap};
+pub use curves::{
+    Basis, CurvePrimvar, Curves, FLATNESS_PIXELS, Interpolation, MAX_STEPS, RibbonView, SEGMENT_PIXELS,
+    UNMEASURED_STEPS, Wrap,
+};
 pub use normals::{vertex_normals, vertex_tangents};
 pub use streak_raster::{ConformPolicy, Lens, Projection, ProjectionMode};
 pub use streak_shade::{Input, Light, Material, Model, TextureInput};

@@ -60,7 +60,8 @@
 //!   varying or vertex; 0.01 with a warning when missing) and `normals` (authored:
 //!   ribbons oriented by them; else facing the camera), evaluated with their basis
 //!   ([`streak_scene::Curves::to_ribbons`]) and tessellated so that cubic pieces are
-//!   [`LoadOptions::curve_segment_pixels`] (1) long on screen, as the camera sees
+//!   at most [`Dicing::curve_segment`] (4) pixels long on screen and within
+//!   [`Dicing::curve_flatness`] (0.1) pixels of the curve, as the camera sees
 //!   them at the middle of the shutter (the default shading moment, whatever
 //!   [`Dicing::shade_time`] says, so that visibility does not depend on it; the
 //!   chosen camera, or the one the renderer will frame the scene with) in the image
@@ -215,11 +216,8 @@ pub struct LoadOptions {
     /// Prim path of the camera to render through; default: the RenderSettings
     /// camera, else the first camera, else none.
     pub camera: Option<String>,
-    /// How finely subdivision surfaces are refined (and for which image and
-    /// shading moment curves are tessellated).
+    /// How finely subdivision surfaces are refined and curves tessellated.
     pub dicing: Dicing,
-    /// How long, in pixels on screen, the pieces of cubic curves are; default 1.
-    pub curve_segment_pixels: Option<f32>,
 }
 
 /// How finely subdivision surfaces are refined: until faces are about
@@ -235,11 +233,24 @@ pub struct Dicing {
     pub resolution: Option<[u32; 2]>,
     /// The shading moment as a shutter fraction (`--shade-time`, default 0.5).
     pub shade_time: f64,
+    /// The longest piece of a cubic curve on screen, in pixels (`--curve-segment`,
+    /// default [`streak_scene::SEGMENT_PIXELS`]).
+    pub curve_segment: f32,
+    /// The farthest a piece of a cubic curve may be from the curve on screen, in
+    /// pixels (default [`streak_scene::FLATNESS_PIXELS`]).
+    pub curve_flatness: f32,
 }
 
 impl Default for Dicing {
     fn default() -> Self {
-        Self { shading_rate: 1.0, max_level: 6, resolution: None, shade_time: 0.5 }
+        Self {
+            shading_rate: 1.0,
+            max_level: 6,
+            resolution: None,
+            shade_time: 0.5,
+            curve_segment: streak_scene::SEGMENT_PIXELS,
+            curve_flatness: streak_scene::FLATNESS_PIXELS,
+        }
     }
 }
 

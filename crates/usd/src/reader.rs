@@ -342,7 +342,8 @@ impl Reader<'_> {
                 time,
                 camera_from_world: camera.world_from_camera.eval(time).inverse(),
                 projection: Projection::from_lens(width, height, &camera.lens(), conform, pixel_aspect_ratio),
-                segment_pixels: options.curve_segment_pixels.unwrap_or(1.0),
+                segment_pixels: options.dicing.curve_segment,
+                flatness: options.dicing.curve_flatness,
             };
             for c in &curves {
                 let ribbons = c.to_ribbons(&view).map_err(|e| self.scene_error(e))?;

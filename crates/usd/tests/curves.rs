@@ -85,8 +85,9 @@ fn hair_from_cubic_curves_follows_the_curve_within_a_quarter_pixel() {
         glam::Vec2::new(x, analytic_y(x))
     };
     let length_px = (0..n).map(|k| (point(k + 1) - point(k)).length()).sum::<f32>() * PX;
+    // By default pieces are at most 4 px long, and shorter where the curve bends.
     let pieces = (triangles / 2) as f32;
-    assert!(pieces >= length_px && pieces <= 1.5 * length_px + 2.0, "{pieces} pieces along {length_px} px");
+    assert!(pieces >= length_px / 4.0 && pieces <= length_px, "{pieces} pieces along {length_px} px");
     let mut worst = 0.0f32;
     let mut checked = 0;
     // Columns inside the curve's x range (-3, 3), a pixel clear of its ends.
@@ -99,18 +100,22 @@ fn hair_from_cubic_curves_follows_the_curve_within_a_quarter_pixel() {
     assert!(checked >= 40);
     assert!(worst <= 0.25, "the centreline is {worst} px from the curve");
 
-    // Pieces of two pixels: half as many.
+    // `curve_segment` caps the length: pieces of one pixel (this curve bends too
+    // little for the flatness to cut any finer), of two pixels half as many.
     let dir = std::env::temp_dir().join(format!("streak-usd-curves-coarse-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let file = dir.join("hair.usda");
     std::fs::write(&file, stage(bezier)).expect("write");
-    let options = LoadOptions {
-        dicing: Dicing { resolution: Some([W, H]), ..Dicing::default() },
-        curve_segment_pixels: Some(2.0),
-        ..LoadOptions::default()
+    let pieces_of = |curve_segment: f32| {
+        let options = LoadOptions {
+            dicing: Dicing { resolution: Some([W, H]), curve_segment, ..Dicing::default() },
+            ..LoadOptions::default()
+        };
+        load(&file, &options).expect("loads").report.ribbon_triangles as f32 / 2.0
     };
-    let coarse = load(&file, &options).expect("loads").report.ribbon_triangles as f32 / 2.0;
+    let (fine, coarse) = (pieces_of(1.0), pieces_of(2.0));
     std::fs::remove_dir_all(&dir).ok();
+    assert!(fine >= length_px && fine <= 1.5 * length_px + 2.0, "{fine} pieces of 1 px along {length_px} px");
     assert!((coarse - (length_px / 2.0).ceil()).abs() <= 2.0, "{coarse} pieces of 2 px along {length_px} px");
 
     // Straight segments through the control points miss it by pixels: the test can
