@@ -336,13 +336,11 @@ impl Curves {
     /// second derivative is linear in the parameter). 0 where a point is off screen.
     fn screen_bend(screen: &[Option<glam::Vec2>; MEASURE_STEPS + 1]) -> f32 {
         let h2 = (MEASURE_STEPS * MEASURE_STEPS) as f32;
-        let second: Vec<Option<glam::Vec2>> = screen
-            .windows(3)
-            .map(|w| match (w[0], w[1], w[2]) {
+        let second: [Option<glam::Vec2>; MEASURE_STEPS - 1] =
+            std::array::from_fn(|k| match (screen[k], screen[k + 1], screen[k + 2]) {
                 (Some(a), Some(b), Some(c)) => Some((a - 2.0 * b + c) * h2),
                 _ => None,
-            })
-            .collect();
+            });
         let ends = [(second[0], second[1]), (second[second.len() - 1], second[second.len() - 2])]
             .map(|(a, b)| a.zip(b).map(|(a, b)| 2.0 * a - b));
         second.iter().chain(&ends).flatten().fold(0.0f32, |m, d| m.max(d.length()))
