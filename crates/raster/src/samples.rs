@@ -315,8 +315,10 @@ impl SampleSet {
             visibility.far.clear();
             visibility.far.resize(r.area(), f32::INFINITY);
         }
-        // Row spans pay for boxes of several rows and columns.
-        let spans = px1 - px0 >= 4 && py1 - py0 >= 3;
+        // Row spans pay for boxes of several rows and columns: from 7 x 5 pixels (on
+        // `fur_ball_20k`, with 4-px hair pieces, 5% less geometry time than from 5 x 4,
+        // and no change on `fixtures/fur.usdc`).
+        let spans = px1 - px0 >= 6 && py1 - py0 >= 4;
         let hull = spans.then(|| moving.hull());
         let (dur, one) = (moving.t1 - moving.t0, (1i64 << shift) - 1);
         for py in py0..=py1 {
