@@ -149,7 +149,7 @@ pub struct RibbonView {
 /// The default longest piece on screen, in pixels. Four: on the 20k-hair fur ball
 /// (480x360, 16 spp) pieces of 4 px render within 0.03 dB of pieces of 1 px against
 /// a 256-spp reference in both shading modes, with a third of the triangles, and
-/// pieces of 8 px lose 0.15 dB undersampled.
+/// pieces of 8 px lose 0.15 dB undersampled (the README has the figures).
 pub const SEGMENT_PIXELS: f32 = 4.0;
 
 /// The default flatness, in pixels: as `--motion-tolerance` for vertex paths.
