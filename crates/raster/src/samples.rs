@@ -1,6 +1,9 @@
 //! The samples of one bucket and their visibility.
 
-use crate::setup::{MovingTriangle, SUBPIXEL_SCALE, TriangleSetup};
+use crate::setup::{LANES, MovingTriangle, SUBPIXEL_SCALE, TriangleSetup};
+
+/// A pixel's runs of at least this many strata are tested [`LANES`] at a time.
+const LANES_FROM: usize = 4;
 
 /// The largest sub-pixel offset of a sample inside its pixel.
 const SUBPIXEL_MAX: i32 = (1 << crate::SUBPIXEL_BITS) - 1;
@@ -358,26 +361,52 @@ impl SampleSet {
                 let (ta, tb) = (ta.max(moving.t0), tb.min(moving.t1));
                 let mut hits = false;
                 let mut tested = 0u32;
-                for i in first + j0 as usize..first + j1 as usize + 1 {
-                    let t = self.time[i];
-                    // Outside the pixel's interval, or the instance's (half-open).
-                    if t < ta || t > tb || t >= moving.t1 {
-                        continue;
-                    }
-                    // Early depth rejection, exact: nothing of this instance is nearer.
-                    if visibility.depth[i] <= moving.near {
-                        continue;
-                    }
-                    tested += 1;
-                    if let Some(hit) = moving.test(i64::from(self.x[i]), i64::from(self.y[i]), t)
-                        && hit.depth < visibility.depth[i]
+                // Keeps a hit on sample `i` if it is nearer and opaque there.
+                let take = |visibility: &mut Visibility, i: usize, hit: crate::Hit| {
+                    let keep = hit.depth < visibility.depth[i]
                         && crate::opaque_at(moving.opacity.as_ref(), hit.barycentrics, self.cutoff[i])
-                        && coverage.is_none_or(|c| c(hit.barycentrics, self.cutoff[i]))
-                    {
+                        && coverage.is_none_or(|c| c(hit.barycentrics, self.cutoff[i]));
+                    if keep {
                         visibility.depth[i] = hit.depth;
                         visibility.triangle[i] = triangle;
                         visibility.barycentrics[i] = hit.barycentrics;
-                        hits = true;
+                    }
+                    keep
+                };
+                let (mut start, end) = (first + j0 as usize, first + j1 as usize + 1);
+                if end - start < LANES_FROM {
+                    // Short runs one by one: most pixels a thin triangle reaches see it
+                    // at one or two strata.
+                    for i in start..end {
+                        let t = self.time[i];
+                        // Outside the pixel's interval, or the instance's (half-open);
+                        // or nothing of this instance is nearer (early depth
+                        // rejection, exact).
+                        if t < ta || t > tb || t >= moving.t1 || visibility.depth[i] <= moving.near {
+                            continue;
+                        }
+                        tested += 1;
+                        if let Some(hit) = moving.test(i64::from(self.x[i]), i64::from(self.y[i]), t) {
+                            hits |= take(visibility, i, hit);
+                        }
+                    }
+                } else {
+                    // Longer runs in blocks of `LANES` samples, tested together.
+                    while start < end {
+                        let n = (end - start).min(LANES);
+                        let (x, y, t, depth) = self.lanes(&visibility.depth, start, n);
+                        let mut active = 0u32;
+                        for l in 0..LANES {
+                            let ok =
+                                (l < n) & (t[l] >= ta) & (t[l] <= tb) & (t[l] < moving.t1) & (depth[l] > moving.near);
+                            active |= u32::from(ok) << l;
+                        }
+                        let block = start;
+                        start += n;
+                        if active != 0 {
+                            tested += active.count_ones();
+                            moving.test_lanes(&x, &y, &t, active, |l, hit| hits |= take(visibility, block + l, hit));
+                        }
                     }
                 }
                 if hits {
@@ -389,6 +418,28 @@ impl SampleSet {
             }
         }
         tests
+    }
+
+    /// Positions, times and current depths of the `n <= LANES` samples from
+    /// `start`, as full lanes (lanes past `n` repeat the last sample; they are to be
+    /// masked off).
+    #[inline]
+    fn lanes(&self, depth: &[f32], start: usize, n: usize) -> ([i32; LANES], [i32; LANES], [f32; LANES], [f32; LANES]) {
+        fn full<T: Copy>(v: &[T], start: usize) -> Option<[T; LANES]> {
+            v.get(start..start + LANES)?.try_into().ok()
+        }
+        if let (Some(x), Some(y), Some(t), Some(d)) =
+            (full(&self.x, start), full(&self.y, start), full(&self.time, start), full(depth, start))
+        {
+            return (x, y, t, d);
+        }
+        let at = |l: usize| start + l.min(n - 1);
+        (
+            std::array::from_fn(|l| self.x[at(l)]),
+            std::array::from_fn(|l| self.y[at(l)]),
+            std::array::from_fn(|l| self.time[at(l)]),
+            std::array::from_fn(|l| depth[at(l)]),
+        )
     }
 
     /// Whether every pixel of the region that the raster box `lo..hi` (pixels)

@@ -10,6 +10,9 @@ pub const SUBPIXEL_SCALE: f32 = (1 << SUBPIXEL_BITS) as f32;
 /// (the products of edge functions must fit in `i64`); such instances are culled.
 pub const GUARD_BAND: f32 = (1 << 22) as f32;
 
+/// Samples [`MovingTriangle::test_lanes`] tests together.
+pub const LANES: usize = 8;
+
 /// A raster coordinate in fixed point (rounded to the nearest step, halves away
 /// from zero: the same as `(x * SUBPIXEL_SCALE).round() as i64`, without the
 /// library call `round` is on targets without SSE4.1).
@@ -605,14 +608,7 @@ impl MovingTriangle {
                 return None;
             }
             if w[0] > edges[0].margin && w[1] > edges[1].margin && w[2] > edges[2].margin {
-                let d = [t - self.time[0], t - self.time[1], t - self.time[2]];
-                let s3 = Vec3::new(w[0], w[1], w[2]) / (w[0] + w[1] + w[2]);
-                let z = Vec3::new(
-                    self.z[0] + self.dz[0] * d[0],
-                    self.z[1] + self.dz[1] * d[1],
-                    self.z[2] + self.dz[2] * d[2],
-                );
-                return self.hit(s3, z);
+                return self.inside_hit(w, t);
             }
             return self.test_edges(x, y, t);
         }
@@ -628,6 +624,81 @@ impl MovingTriangle {
             return None;
         }
         self.test_edges(x, y, t)
+    }
+
+    /// [`Self::test`] of up to [`LANES`] samples at once: lane `l` (tested when bit
+    /// `l` of `active` is set) is the fixed-point position `(x[l], y[l])` at shutter
+    /// fraction `t[l]`. Calls `covered(l, hit)` for each covered lane, in lane order,
+    /// with the hit [`Self::test`] gives.
+    ///
+    /// The edge polynomials are evaluated for all lanes together, branch-free, with
+    /// the operations of [`Self::test`] in its order (so the same values), which the
+    /// compiler turns into packed vector instructions (`mulps`/`addps` on x86-64).
+    /// Only lanes that are not certainly outside go on, one by one, to the
+    /// barycentrics or to the exact test.
+    #[inline(never)]
+    pub fn test_lanes(
+        &self,
+        x: &[i32; LANES],
+        y: &[i32; LANES],
+        t: &[f32; LANES],
+        active: u32,
+        mut covered: impl FnMut(usize, Hit),
+    ) {
+        // Positions relative to the box corner are exact in i32 while the corner is
+        // within 2^29 units of the origin (samples lie within the guard band's 2^30).
+        let near_origin = |v: i64| v.unsigned_abs() < 1 << 29;
+        let edges = match &self.edges {
+            Some(edges) if near_origin(self.min[0]) && near_origin(self.min[1]) => edges,
+            _ => {
+                for l in (0..LANES).filter(|l| active >> l & 1 != 0) {
+                    if let Some(hit) = self.test(i64::from(x[l]), i64::from(y[l]), t[l]) {
+                        covered(l, hit);
+                    }
+                }
+                return;
+            }
+        };
+        let (ox, oy) = (self.min[0] as i32, self.min[1] as i32);
+        let mut w = [[0.0f32; LANES]; 3];
+        for l in 0..LANES {
+            let q = [x[l].wrapping_sub(ox) as f32, y[l].wrapping_sub(oy) as f32];
+            let u = t[l] - self.t0;
+            for (wk, e) in w.iter_mut().zip(edges) {
+                wk[l] = e.eval(q, u);
+            }
+        }
+        // Per lane: 0 certainly outside, 1 certainly inside, 2 near an edge.
+        let m = [edges[0].margin, edges[1].margin, edges[2].margin];
+        let mut class = [0u8; LANES];
+        for l in 0..LANES {
+            let outside = (w[0][l] < -m[0]) | (w[1][l] < -m[1]) | (w[2][l] < -m[2]);
+            let inside = (w[0][l] > m[0]) & (w[1][l] > m[1]) & (w[2][l] > m[2]);
+            class[l] = u8::from(!outside) * (2 - u8::from(inside));
+        }
+        let mut todo = active;
+        while todo != 0 {
+            let l = todo.trailing_zeros() as usize;
+            todo &= todo - 1;
+            let hit = match class[l] {
+                0 => None,
+                1 => self.inside_hit([w[0][l], w[1][l], w[2][l]], t[l]),
+                _ => self.test_edges(i64::from(x[l]), i64::from(y[l]), t[l]),
+            };
+            if let Some(hit) = hit {
+                covered(l, hit);
+            }
+        }
+    }
+
+    /// The hit of a sample at time `t` certainly inside, from its edge polynomials'
+    /// values `w` (as [`Self::test`] computes it).
+    #[inline]
+    fn inside_hit(&self, w: [f32; 3], t: f32) -> Option<Hit> {
+        let d = [t - self.time[0], t - self.time[1], t - self.time[2]];
+        let s3 = Vec3::new(w[0], w[1], w[2]) / (w[0] + w[1] + w[2]);
+        let z = Vec3::new(self.z[0] + self.dz[0] * d[0], self.z[1] + self.dz[1] * d[1], self.z[2] + self.dz[2] * d[2]);
+        self.hit(s3, z)
     }
 
     /// [`Self::test`] without the box rejection.
@@ -749,6 +820,55 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn lanes_give_exactly_what_one_sample_at_a_time_gives() {
+        // Pseudo-random moving triangles (some beyond the range where lanes work in
+        // i32, which fall back to one at a time) and blocks of samples in their boxes,
+        // many near an edge, with random lanes switched off.
+        let mut h = 7u32;
+        let mut next = |scale: f32| {
+            h = crate::sampling::mix(h.wrapping_add(0x9e37_79b9));
+            crate::sampling::unit(h) * scale
+        };
+        let (mut covered, mut compared) = (0, 0);
+        for k in 0..2000 {
+            let far = match k % 10 {
+                0 => 3.0e6,
+                1 => 1.0e5,
+                _ => 0.0,
+            };
+            let (t0, t1) = (next(0.5), 0.5 + next(0.5));
+            let mut corner = || {
+                let a = Vec3::new(far + next(6.0), far + next(6.0), 1.0 + next(1.0));
+                let b = Vec3::new(far + next(6.0), far + next(6.0), 1.0 + next(1.0));
+                LinearVertex { position: a, velocity: (b - a) / (t1 - t0), time: t0 }
+            };
+            let Some(m) = MovingTriangle::new([corner(), corner(), corner()], t0, t1) else { continue };
+            for _ in 0..8 {
+                let mut x = [0i32; LANES];
+                let mut y = [0i32; LANES];
+                let mut t = [0f32; LANES];
+                for l in 0..LANES {
+                    x[l] = (m.min[0] + (next(1.0) * (m.max[0] - m.min[0] + 1) as f32) as i64) as i32;
+                    y[l] = (m.min[1] + (next(1.0) * (m.max[1] - m.min[1] + 1) as f32) as i64) as i32;
+                    t[l] = t0 + next(t1 - t0);
+                }
+                let active = (next(1.0) * 256.0) as u32 | 1;
+                let mut got = [None; LANES];
+                m.test_lanes(&x, &y, &t, active, |l, hit| got[l] = Some(hit));
+                for l in 0..LANES {
+                    let expected =
+                        if active >> l & 1 != 0 { m.test(i64::from(x[l]), i64::from(y[l]), t[l]) } else { None };
+                    assert_eq!(got[l], expected, "lane {l}: ({}, {}) at {}", x[l], y[l], t[l]);
+                    covered += usize::from(expected.is_some());
+                    compared += 1;
+                }
+            }
+        }
+        // Enough of both outcomes to mean something.
+        assert!(covered > compared / 20 && covered < compared / 2, "{covered} of {compared} covered");
     }
 
     #[test]
