@@ -786,24 +786,41 @@ mod tests {
         Vec3::new(x, y, 1.0)
     }
 
+    /// A pseudo-random stream: `next(scale)` is uniform in `[0, scale)`.
+    fn uniform(seed: u32) -> impl FnMut(f32) -> f32 {
+        let mut h = seed;
+        move |scale| {
+            h = crate::sampling::mix(h.wrapping_add(0x9e37_79b9));
+            crate::sampling::unit(h) * scale
+        }
+    }
+
+    /// A triangle whose corners move in straight lines over `[t0, t1)` between
+    /// random points of a `size`-pixel square at `far` pixels from the origin.
+    fn random_moving(
+        next: &mut impl FnMut(f32) -> f32,
+        far: f32,
+        size: f32,
+        t0: f32,
+        t1: f32,
+    ) -> Option<MovingTriangle> {
+        let mut corner = || {
+            let a = Vec3::new(far + next(size), far + next(size), 1.0 + next(1.0));
+            let b = Vec3::new(far + next(size), far + next(size), 1.0 + next(1.0));
+            LinearVertex { position: a, velocity: (b - a) / (t1 - t0), time: t0 }
+        };
+        MovingTriangle::new([corner(), corner(), corner()], t0, t1)
+    }
+
     #[test]
     fn the_box_and_pixel_time_rejections_of_moving_triangles_are_conservative() {
         // Pseudo-random moving triangles and samples: neither the per-sample box
         // test nor the per-pixel time interval rejects what the edge functions accept.
-        let mut h = 1u32;
-        let mut next = |scale: f32| {
-            h = crate::sampling::mix(h.wrapping_add(0x9e37_79b9));
-            crate::sampling::unit(h) * scale
-        };
+        let mut next = uniform(1);
         for _ in 0..2000 {
             let far = if next(1.0) < 0.2 { 1.0e5 } else { 0.0 };
             let (t0, t1) = (next(0.5), 0.5 + next(0.5));
-            let mut corner = || {
-                let a = Vec3::new(far + next(8.0), far + next(8.0), 1.0 + next(1.0));
-                let b = Vec3::new(far + next(8.0), far + next(8.0), 1.0 + next(1.0));
-                LinearVertex { position: a, velocity: (b - a) / (t1 - t0), time: t0 }
-            };
-            let Some(m) = MovingTriangle::new([corner(), corner(), corner()], t0, t1) else { continue };
+            let Some(m) = random_moving(&mut next, far, 8.0, t0, t1) else { continue };
             for _ in 0..64 {
                 let (x, y, t) = (to_fixed(far + next(9.0)), to_fixed(far + next(9.0)), t0 + next(t1 - t0));
                 let full = m.test_edges(x, y, t);
@@ -827,11 +844,7 @@ mod tests {
         // Pseudo-random moving triangles (some beyond the range where lanes work in
         // i32, which fall back to one at a time) and blocks of samples in their boxes,
         // many near an edge, with random lanes switched off.
-        let mut h = 7u32;
-        let mut next = |scale: f32| {
-            h = crate::sampling::mix(h.wrapping_add(0x9e37_79b9));
-            crate::sampling::unit(h) * scale
-        };
+        let mut next = uniform(7);
         let (mut covered, mut compared) = (0, 0);
         for k in 0..2000 {
             let far = match k % 10 {
@@ -840,12 +853,7 @@ mod tests {
                 _ => 0.0,
             };
             let (t0, t1) = (next(0.5), 0.5 + next(0.5));
-            let mut corner = || {
-                let a = Vec3::new(far + next(6.0), far + next(6.0), 1.0 + next(1.0));
-                let b = Vec3::new(far + next(6.0), far + next(6.0), 1.0 + next(1.0));
-                LinearVertex { position: a, velocity: (b - a) / (t1 - t0), time: t0 }
-            };
-            let Some(m) = MovingTriangle::new([corner(), corner(), corner()], t0, t1) else { continue };
+            let Some(m) = random_moving(&mut next, far, 6.0, t0, t1) else { continue };
             for _ in 0..8 {
                 let mut x = [0i32; LANES];
                 let mut y = [0i32; LANES];
