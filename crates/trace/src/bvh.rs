@@ -215,12 +215,7 @@ impl Bvh {
                 let slot = traverse::<_, _, ANY>(
                     &t.nodes,
                     t.root,
-                    |n| {
-                        (
-                            std::array::from_fn(|h| std::array::from_fn(|i| n.start[h][i] + n.delta[h][i] * f4)),
-                            n.children,
-                        )
-                    },
+                    |n| (lerp(&n.start, &n.delta, f4), n.children),
                     &Lerped { packets: &t.leaves, f: f4 },
                     |s, c| t.ids.get(s).is_some_and(|&id| accept(id, c)),
                     &mut q,
@@ -381,9 +376,23 @@ impl Leaves for Lerped<'_> {
     #[inline(always)]
     fn with<R>(&self, index: usize, f: impl FnOnce(&Packet) -> R) -> Option<R> {
         let m = self.packets.get(index)?;
-        let p: Packet = std::array::from_fn(|v| std::array::from_fn(|a| m.start[v][a] + m.delta[v][a] * self.f));
-        Some(f(&p))
+        Some(f(&lerp(&m.start, &m.delta, self.f)))
     }
+}
+
+/// `start + delta * f`, lane by lane: a node's planes or a packet's vertices at a
+/// fraction of the segment. Plain loops, not nested `array::from_fn`: in the `trace`
+/// bench's build the compiler left those closures as calls in the traversal loop
+/// (30% of a motion query's samples in `perf`).
+#[inline(always)]
+fn lerp<const A: usize, const B: usize>(start: &[[Vec4; B]; A], delta: &[[Vec4; B]; A], f: Vec4) -> [[Vec4; B]; A] {
+    let mut out = *start;
+    for (o, d) in out.iter_mut().zip(delta) {
+        for (o, d) in o.iter_mut().zip(d) {
+            *o += *d * f;
+        }
+    }
+    out
 }
 
 /// A ray being traced: the triangle test, the box test and the live interval.
