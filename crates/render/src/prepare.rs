@@ -606,8 +606,6 @@ impl<'s> Prepared<'s> {
         }
     }
 
-    /// Raster position and depth of vertex `v` of `mesh` at slice `k`, as rendered.
-    #[inline]
     /// The coverage test of triangle `global` (see [`crate::coverage`]), `None` when
     /// its corner opacities decide. Its texture is looked up over about a pixel:
     /// the triangle's `st` area per raster pixel at the shutter's start (0, the
@@ -625,6 +623,8 @@ impl<'s> Prepared<'s> {
         Some(mesh.triangle(tri.vertices, footprint))
     }
 
+    /// Raster position and depth of vertex `v` of `mesh` at slice `k`, as rendered.
+    #[inline]
     pub fn position(&self, mesh: usize, v: u32, k: u32) -> Option<Vec3> {
         if !self.linear[mesh] {
             return self.exact_position(mesh, v, k);

@@ -246,7 +246,7 @@ impl Bins {
 /// Subsets larger than this are binned along one axis.
 const ONE_AXIS_ABOVE: usize = 1 << 10;
 
-/// Subsets at least this large are binned in parallel chunks of this size.
+/// Subsets at least twice this large are binned in parallel, in chunks of this size.
 const PARALLEL_BINNING: usize = 1 << 16;
 
 /// The cheapest binned split over all three axes, binned in one pass: (SAH cost,

@@ -112,15 +112,14 @@ impl Bvh {
             };
             let middle = geometry.segment_count() / 2;
             let mut ids = valid;
-            let binary = (!ids.is_empty()).then(|| {
-                let prims = segment_prims(middle);
-                build::build(&prims, &mut ids, 0, 0)
-            });
+            let binary = (!ids.is_empty()).then(|| build::build(&segment_prims(middle), &mut ids, 0, 0));
             let trees = (0..geometry.segment_count())
                 .into_par_iter()
                 .map(|s| {
                     let collapsed = match &binary {
                         None => Collapsed { wide: Vec::new(), root: NONE, depth: 0, ids: Vec::new() },
+                        // Built over these bounds already: a refit would give the same boxes.
+                        Some(binary) if s == middle => collapsed(binary, ids.clone()),
                         Some(binary) => {
                             let prims = segment_prims(s);
                             collapsed(&build::refit(binary, &ids, &prims), ids.clone())

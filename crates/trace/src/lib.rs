@@ -37,7 +37,7 @@
 //! (huge coordinates must not overflow). The build moves each triangle's bounds and
 //! centroid with its id (in SIMD lanes), so every level reads them in order, bins
 //! subsets of more than 1024 triangles along their widest centroid axis only, and
-//! those of more than 2^17 in parallel chunks (bins are sums: the tree does not
+//! those of 2^17 or more in parallel chunks (bins are sums: the tree does not
 //! depend on the chunking). The binary tree is then collapsed into
 //! eight-wide nodes (each node keeps opening its child of largest area) whose child
 //! boxes are stored as structure-of-arrays planes, so one node visit tests eight
