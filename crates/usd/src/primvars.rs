@@ -204,47 +204,39 @@ impl Primvar {
             Interpolation::Vertex => Refinable::PerPoint((0..points).map(|i| self.value(corner(0, 0, i))).collect()),
             // Varying: bilinear over each face (UsdGeomPrimvar), so over the refined
             // faces too: a linear face-varying channel whose indices are the points.
-            Interpolation::Varying => {
-                let mut indices = Vec::new();
-                let mut start = 0usize;
-                for &c in counts {
-                    let c = usize::try_from(c).unwrap_or(0);
-                    if c >= 3 {
-                        let face = face_indices.get(start..start + c).unwrap_or(&[]);
-                        let point = |&i: &i64| u32::try_from(i).unwrap_or(0).min(points.saturating_sub(1) as u32);
-                        if left_handed {
-                            indices.extend(face.iter().rev().map(point));
-                        } else {
-                            indices.extend(face.iter().map(point));
-                        }
-                    }
-                    start += c;
-                }
-                let values = (0..points).map(|i| self.value(corner(0, 0, i))).collect();
-                Refinable::FaceVarying { values, indices, linear: true }
-            }
-            Interpolation::Uniform | Interpolation::FaceVarying => {
+            Interpolation::Varying | Interpolation::Uniform | Interpolation::FaceVarying => {
                 let mut per_face = Vec::with_capacity(counts.len());
                 let mut indices = Vec::new();
+                // A face's `c` corners' indices, in the cage's winding.
+                let mut wind = |c: usize, index: &dyn Fn(usize) -> u32| {
+                    if left_handed {
+                        indices.extend((0..c).rev().map(index));
+                    } else {
+                        indices.extend((0..c).map(index));
+                    }
+                };
+                let last_point = points.saturating_sub(1) as u32;
                 let mut start = 0usize;
                 for (f, &c) in counts.iter().enumerate() {
                     let c = usize::try_from(c).unwrap_or(0);
                     if c >= 3 {
-                        if self.interpolation == Interpolation::Uniform {
-                            per_face.push(self.value(corner(f, start, 0)));
-                        } else {
-                            let index = |k: usize| self.value_index(corner(f, start + k, 0)) as u32;
-                            if left_handed {
-                                indices.extend((0..c).rev().map(index));
-                            } else {
-                                indices.extend((0..c).map(index));
-                            }
+                        match self.interpolation {
+                            Interpolation::Uniform => per_face.push(self.value(corner(f, start, 0))),
+                            Interpolation::Varying => wind(c, &|k| {
+                                let i = face_indices.get(start + k).copied().unwrap_or(0);
+                                u32::try_from(i).unwrap_or(0).min(last_point)
+                            }),
+                            _ => wind(c, &|k| self.value_index(corner(f, start + k, 0)) as u32),
                         }
                     }
                     start += c;
                 }
                 match self.interpolation {
                     Interpolation::Uniform => Refinable::PerFace(per_face),
+                    Interpolation::Varying => {
+                        let values = (0..points).map(|i| self.value(corner(0, 0, i))).collect();
+                        Refinable::FaceVarying { values, indices, linear: true }
+                    }
                     _ => Refinable::FaceVarying { values: self.values.clone(), indices, linear: false },
                 }
             }
