@@ -19,7 +19,7 @@
 //! on each side; face points average the face's values.
 
 use crate::limit::limit_position;
-use crate::refine::{Mask, edge_point, face_point, transition_weight, vertex_point};
+use crate::refine::{Mask, edge_point, face_point, half, transition_weight, vertex_point};
 use crate::stencil::Stencil;
 use crate::topology::{INFINITELY_SHARP, Level};
 use crate::{Boundary, FVarLinear, Options, Scheme};
@@ -91,11 +91,6 @@ impl Mode {
 
 fn semi_sharp(s: f32) -> bool {
     s > 0.0 && s < INFINITELY_SHARP
-}
-
-/// The child edge of parent edge `e` at its end `v` (`refine::step`'s numbering).
-fn half(level: &Level, e: u32, v: u32) -> u32 {
-    2 * e + u32::from(level.edges[e as usize][0] != v)
 }
 
 /// What a span of faces around a vertex holds (`FVarLevel::ValueSpan`).

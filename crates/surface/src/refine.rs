@@ -67,6 +67,12 @@ pub(crate) struct Step {
 /// Masks name corners rather than vertices so that both refinements share them.
 pub(crate) type Mask = Vec<(usize, f64)>;
 
+/// The child edge of parent edge `e` at its end `v`: edge `e` splits into child
+/// edges `2 e` (at its first end) and `2 e + 1` (at its second).
+pub(crate) fn half(level: &Level, e: u32, v: u32) -> u32 {
+    2 * e + u32::from(level.edges[e as usize][0] != v)
+}
+
 fn scaled(mask: &Mask, w: f64) -> impl Iterator<Item = (usize, f64)> + '_ {
     mask.iter().map(move |&(i, x)| (i, x * w))
 }
@@ -269,13 +275,11 @@ pub(crate) fn step(level: &Level, options: &Options) -> Step {
         };
         child_vertex_sharpness[vert_base + v as usize] = point.sharpness;
         for (&e, &s) in level.vertex_edges.get(v as usize).iter().zip(&point.edges) {
-            let half = 2 * e as usize + usize::from(level.edges[e as usize][0] != v);
-            half_sharpness[half] = s;
+            half_sharpness[half(level, e, v) as usize] = s;
         }
     }
 
     // Child faces (winding kept) and edges.
-    let half = |e: u32, v: u32| (2 * e as usize + usize::from(level.edges[e as usize][0] != v)) as u32;
     let mut edges: Vec<[u32; 2]> = Vec::with_capacity(2 * ne + level.face_verts.len());
     for (e, &[a, b]) in level.edges.iter().enumerate() {
         let ep = (edge_base + e) as u32;
@@ -304,7 +308,7 @@ pub(crate) fn step(level: &Level, options: &Options) -> Step {
                 for i in 0..n {
                     let prev = (i + n - 1) % n;
                     verts.extend([vp(i), ep(i), fp, ep(prev)]);
-                    face_edges.extend([half(fe[i], fv[i]), inner(i), inner(prev), half(fe[prev], fv[i])]);
+                    face_edges.extend([half(level, fe[i], fv[i]), inner(i), inner(prev), half(level, fe[prev], fv[i])]);
                     offsets.push(verts.len());
                     hole.push(level.hole[f]);
                 }
@@ -318,7 +322,7 @@ pub(crate) fn step(level: &Level, options: &Options) -> Step {
                 for i in 0..3 {
                     let prev = (i + 2) % 3;
                     verts.extend([vp(i), ep(i), ep(prev)]);
-                    face_edges.extend([half(fe[i], fv[i]), inner(prev), half(fe[prev], fv[i])]);
+                    face_edges.extend([half(level, fe[i], fv[i]), inner(prev), half(level, fe[prev], fv[i])]);
                     offsets.push(verts.len());
                     hole.push(level.hole[f]);
                 }
