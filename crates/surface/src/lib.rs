@@ -481,16 +481,21 @@ pub struct FaceVarying {
     triangles: Vec<[u32; 3]>,
 }
 
+/// `values` through `steps` in turn, in `f64`.
+fn through(steps: &[Stencil], values: &[Vec3]) -> Vec<DVec3> {
+    let mut data: Vec<DVec3> = values.iter().map(|v| v.as_dvec3()).collect();
+    for step in steps {
+        data = step.apply_f64(&data);
+    }
+    data
+}
+
 impl FaceVarying {
     /// The channel's values (indexed by the cage's indices; missing ones count as
     /// zero) at the limit of every finest-level value.
     #[must_use]
     pub fn values(&self, values: &[Vec3]) -> Vec<Vec3> {
-        let mut data: Vec<DVec3> = values.iter().map(|v| v.as_dvec3()).collect();
-        for step in &self.steps {
-            data = step.apply_f64(&data);
-        }
-        data.iter().map(|v| v.as_vec3()).collect()
+        through(&self.steps, values).iter().map(|v| v.as_vec3()).collect()
     }
 
     /// Per output triangle, the indices of its corners' values in
@@ -709,11 +714,7 @@ impl Surface {
 
     /// `values` through every level, in `f64`.
     fn finest(&self, values: &[Vec3]) -> Vec<DVec3> {
-        let mut data: Vec<DVec3> = values.iter().map(|v| v.as_dvec3()).collect();
-        for step in &self.steps {
-            data = step.apply_f64(&data);
-        }
-        data
+        through(&self.steps, values)
     }
 
     /// The finest-level vertex of output vertex `o`.
