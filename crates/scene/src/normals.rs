@@ -7,23 +7,32 @@ use streak_trajectory::PointSamples;
 /// sampled at the same times. Vertices no triangle uses get +Z.
 #[must_use]
 pub fn vertex_normals(points: &PointSamples, triangles: &[[u32; 3]]) -> PointSamples {
-    let normals_at = |p: &[Vec3]| -> Vec<Vec3> {
-        let mut n = vec![Vec3::ZERO; p.len()];
-        for t in triangles {
-            let [a, b, c] = t.map(|i| i as usize);
-            if a >= p.len() || b >= p.len() || c >= p.len() {
-                continue;
-            }
-            let face = (p[b] - p[a]).cross(p[c] - p[a]);
-            n[a] += face;
-            n[b] += face;
-            n[c] += face;
-        }
-        n.into_iter().map(|v| v.normalize_or(Vec3::Z)).collect()
-    };
-    let samples: Vec<Vec<Vec3>> = (0..points.times().len()).map(|k| normals_at(points.sample(k))).collect();
+    let samples: Vec<Vec<Vec3>> =
+        (0..points.times().len()).map(|k| unit(face_normal_sums(points.sample(k), triangles))).collect();
     // Same times as `points`, which are already validated.
     PointSamples::new(points.times().to_vec(), samples).unwrap_or_else(|_| PointSamples::fixed(Vec::new()))
+}
+
+/// Per vertex of `p`, the sum of its faces' normals weighted by their areas (twice
+/// the area, not normalized); triangles out of range are left out.
+fn face_normal_sums(p: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
+    let mut n = vec![Vec3::ZERO; p.len()];
+    for t in triangles {
+        let [a, b, c] = t.map(|i| i as usize);
+        if a >= p.len() || b >= p.len() || c >= p.len() {
+            continue;
+        }
+        let face = (p[b] - p[a]).cross(p[c] - p[a]);
+        n[a] += face;
+        n[b] += face;
+        n[c] += face;
+    }
+    n
+}
+
+/// Each vector normalized, +Z where it is zero.
+fn unit(v: Vec<Vec3>) -> Vec<Vec3> {
+    v.into_iter().map(|v| v.normalize_or(Vec3::Z)).collect()
 }
 
 /// Per-vertex tangent frames of the texture coordinates `st` (one per point) for
@@ -56,20 +65,20 @@ pub fn vertex_tangents(
     st: &[glam::Vec2],
 ) -> Vec<glam::Vec4> {
     let n = points.len();
-    let (mut ts, mut bs, mut faces) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
+    let (mut ts, mut bs) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
+    // Without (enough) normals, the faces' around each vertex.
+    let faces = normals.is_none_or(|ns| ns.len() < n).then(|| face_normal_sums(points, triangles));
     for tri in triangles {
         let [a, b, c] = tri.map(|i| i as usize);
         if a >= n || b >= n || c >= n || a >= st.len() || b >= st.len() || c >= st.len() {
             continue;
         }
         let (e1, e2) = (points[b] - points[a], points[c] - points[a]);
-        let face = e1.cross(e2);
         let (d1, d2) = (st[b] - st[a], st[c] - st[a]);
         let det = d1.perp_dot(d2);
         let (dp_ds, dp_dt) = ((e1 * d2.y - e2 * d1.y) / det, (e2 * d1.x - e1 * d2.x) / det);
         let frame = dp_ds.try_normalize().zip(dp_dt.try_normalize()).filter(|_| det.is_finite() && det != 0.0);
         for (corner, (prev, next)) in [(a, (c, b)), (b, (a, c)), (c, (b, a))] {
-            faces[corner] += face;
             let Some((t, bt)) = frame else { continue };
             let u = (points[prev] - points[corner]).normalize_or_zero();
             let v = (points[next] - points[corner]).normalize_or_zero();
@@ -80,7 +89,8 @@ pub fn vertex_tangents(
     }
     (0..n)
         .map(|i| {
-            let normal = normals.and_then(|ns| ns.get(i).copied()).unwrap_or(faces[i]).normalize_or(Vec3::Z);
+            let face = || faces.as_ref().map_or(Vec3::Z, |f| f[i]);
+            let normal = normals.and_then(|ns| ns.get(i).copied()).unwrap_or_else(face).normalize_or(Vec3::Z);
             let t = (ts[i] - normal * normal.dot(ts[i])).normalize_or_zero();
             let sign = if normal.cross(t).dot(bs[i]) < 0.0 { -1.0 } else { 1.0 };
             t.extend(sign)
