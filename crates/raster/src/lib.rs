@@ -40,7 +40,7 @@ mod setup;
 pub use bucket::{Bucket, BucketGrid, Rect};
 pub use film::{Film, Tile};
 pub use filter::{Filter, FilterKind};
-pub use samples::{SampleSet, Visibility};
+pub use samples::{Moving, SampleSet, Visibility};
 pub use setup::{
     Hit, Hull, LANES, LinearVertex, MovingTriangle, SUBPIXEL_BITS, SUBPIXEL_SCALE, TriangleSetup, opaque_at, to_fixed,
 };

@@ -1,6 +1,6 @@
 //! The samples of one bucket and their visibility.
 
-use crate::setup::{LANES, MovingTriangle, SUBPIXEL_SCALE, TriangleSetup};
+use crate::setup::{Hull, LANES, MovingTriangle, SUBPIXEL_SCALE, TriangleSetup};
 
 /// A pixel's runs of at least this many strata are tested [`LANES`] at a time.
 const LANES_FROM: usize = 4;
@@ -41,6 +41,25 @@ pub struct SampleSet {
     /// sums in this order, so the image does not depend on how samples are grouped
     /// into slices (zero motion renders exactly like no motion).
     in_order: Vec<u16>,
+}
+
+/// A moving triangle to rasterize, with the bucket-local index its hits record and
+/// an optional coverage test (see [`SampleSet::rasterize_mapped_where`]).
+#[derive(Clone, Copy)]
+pub struct Moving<'a> {
+    pub moving: &'a MovingTriangle,
+    pub triangle: u32,
+    pub coverage: Option<&'a dyn Fn(Vec3, f32) -> bool>,
+}
+
+impl std::fmt::Debug for Moving<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Moving")
+            .field("moving", self.moving)
+            .field("triangle", &self.triangle)
+            .field("coverage", &self.coverage.is_some())
+            .finish()
+    }
 }
 
 impl SampleSet {
@@ -305,12 +324,40 @@ impl SampleSet {
         visibility: &mut Visibility,
         tests_per_pixel: &mut [u32],
     ) -> u64 {
+        self.rasterize_moving_group(&[Moving { moving, triangle, coverage }], visibility, tests_per_pixel)
+    }
+
+    /// [`Self::rasterize_moving_where`] for triangles moving together over one
+    /// interval (the two of a ribbon piece or of a quad): their pixels are visited,
+    /// and each pixel's time interval and samples found, once for all of them, from
+    /// the box they sweep together; each sample is then tested against each of them.
+    /// Hits are those of rasterizing them one after the other (in `group` order,
+    /// which decides only between hits at exactly equal depth). A group whose
+    /// intervals differ, or of more than two, is rasterized one by one.
+    pub fn rasterize_moving_group(
+        &self,
+        group: &[Moving<'_>],
+        visibility: &mut Visibility,
+        tests_per_pixel: &mut [u32],
+    ) -> u64 {
+        let swept = match group {
+            [] => return 0,
+            [one] => Some(one.moving.swept),
+            [a, b] => a.moving.swept.union(&b.moving.swept),
+            _ => None,
+        };
+        let Some(swept) = swept else {
+            return group
+                .iter()
+                .map(|m| self.rasterize_moving_group(std::slice::from_ref(m), visibility, tests_per_pixel))
+                .sum();
+        };
         let r = self.region;
         let shift = crate::SUBPIXEL_BITS;
-        let px0 = ((moving.min[0] >> shift) as i32).max(r.x0);
-        let py0 = ((moving.min[1] >> shift) as i32).max(r.y0);
-        let px1 = ((moving.max[0] >> shift) as i32).min(r.x1 - 1);
-        let py1 = ((moving.max[1] >> shift) as i32).min(r.y1 - 1);
+        let px0 = ((swept.min[0] >> shift) as i32).max(r.x0);
+        let py0 = ((swept.min[1] >> shift) as i32).max(r.y0);
+        let px1 = ((swept.max[0] >> shift) as i32).min(r.x1 - 1);
+        let py1 = ((swept.max[1] >> shift) as i32).min(r.y1 - 1);
         let n = self.spp as f32;
         let last = self.spp as i32 - 1;
         let mut tests = 0u64;
@@ -322,13 +369,31 @@ impl SampleSet {
         // `fur_ball_20k`, with 4-px hair pieces, 5% less geometry time than from 5 x 4,
         // and no change on `fixtures/fur.usdc`).
         let spans = px1 - px0 >= 6 && py1 - py0 >= 4;
-        let hull = spans.then(|| moving.hull());
-        let (dur, one) = (moving.t1 - moving.t0, (1i64 << shift) - 1);
+        let hull = spans.then(|| {
+            let mut ends = [[0i64; 2]; Hull::MAX_POINTS];
+            for (e, m) in ends.chunks_exact_mut(6).zip(group) {
+                e.copy_from_slice(m.moving.ends());
+            }
+            Hull::of(&ends[..6 * group.len()], swept.min, swept.max)
+        });
+        let (dur, one) = (swept.t1 - swept.t0, (1i64 << shift) - 1);
+        // Keeps a hit of `m` on sample `i` if it is nearer and opaque there.
+        let take = |visibility: &mut Visibility, m: &Moving<'_>, i: usize, hit: crate::Hit| {
+            let keep = hit.depth < visibility.depth[i]
+                && crate::opaque_at(m.moving.opacity.as_ref(), hit.barycentrics, self.cutoff[i])
+                && m.coverage.is_none_or(|c| c(hit.barycentrics, self.cutoff[i]));
+            if keep {
+                visibility.depth[i] = hit.depth;
+                visibility.triangle[i] = m.triangle;
+                visibility.barycentrics[i] = hit.barycentrics;
+            }
+            keep
+        };
         for py in py0..=py1 {
             let row = i64::from(py) << shift;
             // When the box reaches the row, then (per pixel) the pixel: the edge
             // functions decide per sample.
-            let (yl, yh) = moving.axis_times(1, row as f32, (row + one) as f32, 0.0, dur);
+            let (yl, yh) = swept.axis_times(1, row as f32, (row + one) as f32, 0.0, dur);
             if yl > yh {
                 continue;
             }
@@ -341,16 +406,16 @@ impl SampleSet {
             for px in sx0..=sx1 {
                 let p = self.pixel_index(px, py);
                 // Every sample of the pixel already nearer: nothing to do here.
-                if visibility.far[p] <= moving.near {
+                if visibility.far[p] <= swept.near {
                     continue;
                 }
                 let col = i64::from(px) << shift;
-                let (l, h) = moving.axis_times(0, col as f32, (col + one) as f32, yl, yh);
+                let (l, h) = swept.axis_times(0, col as f32, (col + one) as f32, yl, yh);
                 if l > h {
                     continue;
                 }
                 // Rounding of the bounds: a millionth of the shutter either side.
-                let (ta, tb) = (moving.t0 + l - 1e-6, moving.t0 + h + 1e-6);
+                let (ta, tb) = (swept.t0 + l - 1e-6, swept.t0 + h + 1e-6);
                 // The strata of [ta, tb] (sample j has its time in [j / n, (j + 1) / n)).
                 let j0 = ((ta * n) as i32).clamp(0, last);
                 let j1 = ((tb * n) as i32).clamp(0, last);
@@ -358,54 +423,55 @@ impl SampleSet {
                     continue;
                 }
                 let first = p * self.spp as usize;
-                let (ta, tb) = (ta.max(moving.t0), tb.min(moving.t1));
+                let (ta, tb) = (ta.max(swept.t0), tb.min(swept.t1));
                 let mut hits = false;
                 let mut tested = 0u32;
-                // Keeps a hit on sample `i` if it is nearer and opaque there.
-                let take = |visibility: &mut Visibility, i: usize, hit: crate::Hit| {
-                    let keep = hit.depth < visibility.depth[i]
-                        && crate::opaque_at(moving.opacity.as_ref(), hit.barycentrics, self.cutoff[i])
-                        && coverage.is_none_or(|c| c(hit.barycentrics, self.cutoff[i]));
-                    if keep {
-                        visibility.depth[i] = hit.depth;
-                        visibility.triangle[i] = triangle;
-                        visibility.barycentrics[i] = hit.barycentrics;
-                    }
-                    keep
-                };
                 let (mut start, end) = (first + j0 as usize, first + j1 as usize + 1);
                 if end - start < LANES_FROM {
                     // Short runs one by one: most pixels a thin triangle reaches see it
                     // at one or two strata.
                     for i in start..end {
                         let t = self.time[i];
-                        // Outside the pixel's interval, or the instance's (half-open);
-                        // or nothing of this instance is nearer (early depth
-                        // rejection, exact).
-                        if t < ta || t > tb || t >= moving.t1 || visibility.depth[i] <= moving.near {
+                        // Outside the pixel's interval, or the instance's (half-open).
+                        if t < ta || t > tb || t >= swept.t1 {
                             continue;
                         }
-                        tested += 1;
-                        if let Some(hit) = moving.test(i64::from(self.x[i]), i64::from(self.y[i]), t) {
-                            hits |= take(visibility, i, hit);
+                        for m in group {
+                            // Nothing of this triangle is nearer (early depth
+                            // rejection, exact).
+                            if visibility.depth[i] <= m.moving.swept.near {
+                                continue;
+                            }
+                            tested += 1;
+                            if let Some(hit) = m.moving.test(i64::from(self.x[i]), i64::from(self.y[i]), t) {
+                                hits |= take(visibility, m, i, hit);
+                            }
                         }
                     }
                 } else {
                     // Longer runs in blocks of `LANES` samples, tested together.
                     while start < end {
                         let n = (end - start).min(LANES);
-                        let (x, y, t, depth) = self.lanes(&visibility.depth, start, n);
-                        let mut active = 0u32;
-                        for l in 0..LANES {
-                            let ok =
-                                (l < n) & (t[l] >= ta) & (t[l] <= tb) & (t[l] < moving.t1) & (depth[l] > moving.near);
-                            active |= u32::from(ok) << l;
+                        let (x, y, t) = self.lanes(start, n);
+                        let mut within = 0u32;
+                        for (l, &t) in t.iter().enumerate() {
+                            let ok = (l < n) & (t >= ta) & (t <= tb) & (t < swept.t1);
+                            within |= u32::from(ok) << l;
                         }
                         let block = start;
                         start += n;
-                        if active != 0 {
-                            tested += active.count_ones();
-                            moving.test_lanes(&x, &y, &t, active, |l, hit| hits |= take(visibility, block + l, hit));
+                        for m in group.iter().filter(|_| within != 0) {
+                            // Current depths: an earlier member may have won some.
+                            let mut active = within;
+                            for l in 0..n {
+                                active &= !(u32::from(visibility.depth[block + l] <= m.moving.swept.near) << l);
+                            }
+                            if active != 0 {
+                                tested += active.count_ones();
+                                m.moving.test_lanes(&x, &y, &t, active, |l, hit| {
+                                    hits |= take(visibility, m, block + l, hit);
+                                });
+                            }
                         }
                     }
                 }
@@ -420,25 +486,21 @@ impl SampleSet {
         tests
     }
 
-    /// Positions, times and current depths of the `n <= LANES` samples from
-    /// `start`, as full lanes (lanes past `n` repeat the last sample; they are to be
-    /// masked off).
+    /// Positions and times of the `n <= LANES` samples from `start`, as full lanes
+    /// (lanes past `n` repeat the last sample; they are to be masked off).
     #[inline]
-    fn lanes(&self, depth: &[f32], start: usize, n: usize) -> ([i32; LANES], [i32; LANES], [f32; LANES], [f32; LANES]) {
+    fn lanes(&self, start: usize, n: usize) -> ([i32; LANES], [i32; LANES], [f32; LANES]) {
         fn full<T: Copy>(v: &[T], start: usize) -> Option<[T; LANES]> {
             v.get(start..start + LANES)?.try_into().ok()
         }
-        if let (Some(x), Some(y), Some(t), Some(d)) =
-            (full(&self.x, start), full(&self.y, start), full(&self.time, start), full(depth, start))
-        {
-            return (x, y, t, d);
+        if let (Some(x), Some(y), Some(t)) = (full(&self.x, start), full(&self.y, start), full(&self.time, start)) {
+            return (x, y, t);
         }
         let at = |l: usize| start + l.min(n - 1);
         (
             std::array::from_fn(|l| self.x[at(l)]),
             std::array::from_fn(|l| self.y[at(l)]),
             std::array::from_fn(|l| self.time[at(l)]),
-            std::array::from_fn(|l| depth[at(l)]),
         )
     }
 

@@ -182,17 +182,54 @@ impl TriangleSetup {
     }
 }
 
-/// The convex hull of a [`MovingTriangle`]'s six end corners, counter-clockwise
-/// (fixed point), for its row spans.
+/// The convex hull of moving triangles' end corners, counter-clockwise (fixed
+/// point), for their row spans.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Hull {
-    v: [[i64; 2]; 12],
+    v: [[i64; 2]; Hull::MAX_POINTS + 1],
     n: usize,
     min: [i64; 2],
     max: [i64; 2],
 }
 
 impl Hull {
+    /// The convex hull of up to [`Hull::MAX_POINTS`] `points` (more are ignored)
+    /// inside the box `min..=max`, by Andrew's monotone chain.
+    #[must_use]
+    pub fn of(points: &[[i64; 2]], min: [i64; 2], max: [i64; 2]) -> Self {
+        let mut p = [[0i64; 2]; Self::MAX_POINTS];
+        let count = points.len().min(Self::MAX_POINTS);
+        p[..count].copy_from_slice(&points[..count]);
+        let p = &mut p[..count];
+        p.sort_unstable();
+        let cross = |o: [i64; 2], a: [i64; 2], b: [i64; 2]| {
+            i128::from(a[0] - o[0]) * i128::from(b[1] - o[1]) - i128::from(a[1] - o[1]) * i128::from(b[0] - o[0])
+        };
+        let mut h = [[0i64; 2]; Self::MAX_POINTS + 1];
+        let mut n = 0;
+        for &q in p.iter() {
+            while n >= 2 && cross(h[n - 2], h[n - 1], q) <= 0 {
+                n -= 1;
+            }
+            h[n] = q;
+            n += 1;
+        }
+        let lower = n + 1;
+        for &q in p.iter().rev().skip(1) {
+            while n >= lower && cross(h[n - 2], h[n - 1], q) <= 0 {
+                n -= 1;
+            }
+            h[n] = q;
+            n += 1;
+        }
+        // The last point repeats the first.
+        let n = (n - 1).max(1);
+        Hull { v: h, n, min, max }
+    }
+
+    /// The most points [`Hull::of`] takes: both ends of two triangles.
+    pub const MAX_POINTS: usize = 12;
+
     /// A conservative fixed-point x range of the hull within the slab
     /// `y0 <= y <= y1`: the extent of its vertices in the slab and of its edges'
     /// crossings of the slab's borders, grown by one unit.
@@ -258,33 +295,109 @@ pub struct MovingTriangle {
     z: [f32; 3],
     dz: [f32; 3],
     time: [f32; 3],
-    /// The interval, in shutter fractions.
-    pub t0: f32,
-    pub t1: f32,
-    /// Below the nearest depth the triangle reaches over its interval (its corners'
-    /// depths are linear between the ends, and a hit's depth lies between them), by
-    /// a margin against rounding: a sample already this close cannot be won.
-    pub near: f32,
-    /// The box of the corners at `t0` (min x, min y, max x, max y, fixed-point
-    /// units) and its change per unit of shutter towards the box at `t1`.
-    box0: [f32; 4],
-    dbox: [f32; 4],
-    /// `1 / dbox` (0 where `dbox` is 0).
-    inv_dbox: [f32; 4],
+    /// The interval, its nearest depth and the box the triangle sweeps over it.
+    pub swept: SweptBox,
     /// Affine depth and barycentrics (orthographic projection).
     affine: bool,
-    /// Slack of the box: two units, plus float rounding for far coordinates.
-    slack: f32,
     /// Per edge, its (oriented) edge function as a polynomial in time, when the
     /// triangle's orientation is the same all interval long.
     edges: Option<[EdgePoly; 3]>,
-    /// Fixed-point bounding box of both ends, inclusive.
-    pub min: [i64; 2],
-    pub max: [i64; 2],
     /// Both ends' fixed-point corners, for row spans.
     ends: [[i64; 2]; 6],
     /// As [`TriangleSetup::opacity`].
     pub opacity: Option<[f32; 3]>,
+}
+
+/// The interval of a moving triangle (or of triangles moving together over one
+/// interval, as the two of a ribbon piece), the nearest depth it reaches and the
+/// box it sweeps: the box of its corners at each end, linear in between (which
+/// contains the corners' box at every moment, and for a group each member's).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweptBox {
+    /// The interval, in shutter fractions.
+    pub t0: f32,
+    pub t1: f32,
+    /// Below the nearest depth reached over the interval (corners' depths are
+    /// linear between the ends, and a hit's depth lies between them), by a margin
+    /// against rounding: a sample already this close cannot be won.
+    pub near: f32,
+    /// The box (min x, min y, max x, max y, fixed-point units) at `t0` and at
+    /// `t1`, and its change per unit of shutter.
+    box0: [f32; 4],
+    box1: [f32; 4],
+    dbox: [f32; 4],
+    /// `1 / dbox` (0 where `dbox` is 0).
+    inv_dbox: [f32; 4],
+    /// Slack of the box: two units, plus float rounding for far coordinates.
+    slack: f32,
+    /// Fixed-point bounding box of both ends, inclusive.
+    pub min: [i64; 2],
+    pub max: [i64; 2],
+}
+
+impl SweptBox {
+    fn new(
+        (t0, t1): (f32, f32),
+        near: f32,
+        (box0, box1): ([f32; 4], [f32; 4]),
+        slack: f32,
+        (min, max): ([i64; 2], [i64; 2]),
+    ) -> Self {
+        let per_time = if t1 > t0 { 1.0 / (t1 - t0) } else { 0.0 };
+        let dbox = [0, 1, 2, 3].map(|i| (box1[i] - box0[i]) * per_time);
+        let inv_dbox = dbox.map(|d| if d != 0.0 { 1.0 / d } else { 0.0 });
+        Self { t0, t1, near, box0, box1, dbox, inv_dbox, slack, min, max }
+    }
+
+    /// The box swept by both over their common interval; `None` when the intervals
+    /// differ.
+    #[must_use]
+    pub fn union(&self, other: &Self) -> Option<Self> {
+        if (self.t0, self.t1) != (other.t0, other.t1) {
+            return None;
+        }
+        let join = |a: [f32; 4], b: [f32; 4]| [a[0].min(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].max(b[3])];
+        Some(Self::new(
+            (self.t0, self.t1),
+            self.near.min(other.near),
+            (join(self.box0, other.box0), join(self.box1, other.box1)),
+            self.slack.max(other.slack),
+            (
+                [self.min[0].min(other.min[0]), self.min[1].min(other.min[1])],
+                [self.max[0].max(other.max[0]), self.max[1].max(other.max[1])],
+            ),
+        ))
+    }
+
+    /// The interval of `u = t - t0` in which the box's extent along `axis` (0: x,
+    /// 1: y) reaches the fixed-point range `[lo, hi]`, intersected with `[l, h]`:
+    /// two multiply-adds (the reciprocals are precomputed), for the rasterizer's
+    /// per-row and per-pixel time intervals. Conservative (grown by the slack).
+    #[inline]
+    #[must_use]
+    pub fn axis_times(&self, axis: usize, lo: f32, hi: f32, l: f32, h: f32) -> (f32, f32) {
+        let (mut l, mut h) = (l, h);
+        let m = self.slack;
+        // The box's low side: box0 + d u <= hi + m.
+        let (d, c) = (self.dbox[axis], hi + m - self.box0[axis]);
+        if d > 0.0 {
+            h = h.min(c * self.inv_dbox[axis]);
+        } else if d < 0.0 {
+            l = l.max(c * self.inv_dbox[axis]);
+        } else if c < 0.0 {
+            h = -1.0;
+        }
+        // Its high side: box0 + d u >= lo - m.
+        let (d, c) = (self.dbox[axis + 2], lo - m - self.box0[axis + 2]);
+        if d > 0.0 {
+            l = l.max(c * self.inv_dbox[axis + 2]);
+        } else if d < 0.0 {
+            h = h.min(c * self.inv_dbox[axis + 2]);
+        } else if c > 0.0 {
+            h = -1.0;
+        }
+        (l, h)
+    }
 }
 
 /// One oriented edge function of a [`MovingTriangle`] as a polynomial in time, in
@@ -417,7 +530,6 @@ impl MovingTriangle {
             [lo.x, lo.y, hi.x, hi.y]
         };
         let (b0, b1) = (bounds(&start), bounds(&end));
-        let per_time = if t1 > t0 { 1.0 / (t1 - t0) } else { 0.0 };
         let extent = b0.iter().chain(&b1).fold(0.0f32, |m, v| m.max(v.abs()));
         let edges = EdgePoly::all(&corners, t0, t1, min, [max[0] - min[0], max[1] - min[1]]);
         Some(Self {
@@ -429,19 +541,14 @@ impl MovingTriangle {
             z: corners.map(|c| c.position.z),
             dz: corners.map(|c| c.velocity.z),
             time: corners.map(|c| c.time),
-            t0,
-            t1,
-            near: start.iter().chain(&end).fold(f32::INFINITY, |m, p| m.min(p.z)) * (1.0 - 1e-5),
-            box0: b0,
-            dbox: [0, 1, 2, 3].map(|i| (b1[i] - b0[i]) * per_time),
+            swept: SweptBox::new(
+                (t0, t1),
+                start.iter().chain(&end).fold(f32::INFINITY, |m, p| m.min(p.z)) * (1.0 - 1e-5),
+                (b0, b1),
+                2.0 + extent * (1.0 / (1 << 20) as f32),
+                (min, max),
+            ),
             affine: false,
-            inv_dbox: [0, 1, 2, 3].map(|i| {
-                let d = (b1[i] - b0[i]) * per_time;
-                if d != 0.0 { 1.0 / d } else { 0.0 }
-            }),
-            slack: 2.0 + extent * (1.0 / (1 << 20) as f32),
-            min,
-            max,
             ends,
             opacity: None,
         })
@@ -496,32 +603,13 @@ impl MovingTriangle {
     /// hull joins two of the six), for row spans that visit only its edges.
     #[must_use]
     pub fn hull(&self) -> Hull {
-        // Andrew's monotone chain.
-        let mut p = self.ends;
-        p.sort_unstable();
-        let cross = |o: [i64; 2], a: [i64; 2], b: [i64; 2]| {
-            i128::from(a[0] - o[0]) * i128::from(b[1] - o[1]) - i128::from(a[1] - o[1]) * i128::from(b[0] - o[0])
-        };
-        let mut h = [[0i64; 2]; 12];
-        let mut n = 0;
-        for &q in &p {
-            while n >= 2 && cross(h[n - 2], h[n - 1], q) <= 0 {
-                n -= 1;
-            }
-            h[n] = q;
-            n += 1;
-        }
-        let lower = n + 1;
-        for &q in p.iter().rev().skip(1) {
-            while n >= lower && cross(h[n - 2], h[n - 1], q) <= 0 {
-                n -= 1;
-            }
-            h[n] = q;
-            n += 1;
-        }
-        // The last point repeats the first.
-        let n = (n - 1).max(1);
-        Hull { v: h, n, min: self.min, max: self.max }
+        Hull::of(&self.ends, self.swept.min, self.swept.max)
+    }
+
+    /// Both ends' fixed-point corners (the three at `t0`, then at `t1`).
+    #[must_use]
+    pub fn ends(&self) -> &[[i64; 2]; 6] {
+        &self.ends
     }
 
     /// The shutter interval, within `[t0, t1]`, in which the triangle's box can
@@ -530,18 +618,18 @@ impl MovingTriangle {
     #[inline]
     #[must_use]
     pub fn pixel_times(&self, x0: i64, y0: i64, x1: i64, y1: i64) -> Option<(f32, f32)> {
-        let (lo, hi) = self.axis_times(1, y0 as f32, y1 as f32, 0.0, self.t1 - self.t0);
+        let (lo, hi) = self.axis_times(1, y0 as f32, y1 as f32, 0.0, self.swept.t1 - self.swept.t0);
         let (mut lo, mut hi) = self.axis_times(0, x0 as f32, x1 as f32, lo, hi);
         if lo > hi {
             return None;
         }
         if let Some(edges) = &self.edges {
-            let dur = self.t1 - self.t0;
+            let dur = self.swept.t1 - self.swept.t0;
             let rect = [
-                (x0 - self.min[0]) as f32,
-                (y0 - self.min[1]) as f32,
-                (x1 - self.min[0]) as f32,
-                (y1 - self.min[1]) as f32,
+                (x0 - self.swept.min[0]) as f32,
+                (y0 - self.swept.min[1]) as f32,
+                (x1 - self.swept.min[0]) as f32,
+                (y1 - self.swept.min[1]) as f32,
             ];
             for e in edges {
                 // E <= c0 + c1 u on the rectangle, u^2 c2 <= u dur max(c2, 0).
@@ -560,37 +648,14 @@ impl MovingTriangle {
             }
         }
         // Rounding of the divisions: a millionth of the shutter either side.
-        (lo <= hi).then_some((self.t0 + lo - 1e-6, self.t0 + hi + 1e-6))
+        (lo <= hi).then_some((self.swept.t0 + lo - 1e-6, self.swept.t0 + hi + 1e-6))
     }
 
-    /// The interval of `u = t - t0` in which the box's extent along `axis` (0: x,
-    /// 1: y) reaches the fixed-point range `[lo, hi]`, intersected with `[l, h]`:
-    /// two multiply-adds (the reciprocals are precomputed), for the rasterizer's
-    /// per-row and per-pixel time intervals. Conservative (grown by the slack).
+    /// [`SweptBox::axis_times`] of the triangle's box.
     #[inline]
     #[must_use]
     pub fn axis_times(&self, axis: usize, lo: f32, hi: f32, l: f32, h: f32) -> (f32, f32) {
-        let (mut l, mut h) = (l, h);
-        let m = self.slack;
-        // The box's low side: box0 + d u <= hi + m.
-        let (d, c) = (self.dbox[axis], hi + m - self.box0[axis]);
-        if d > 0.0 {
-            h = h.min(c * self.inv_dbox[axis]);
-        } else if d < 0.0 {
-            l = l.max(c * self.inv_dbox[axis]);
-        } else if c < 0.0 {
-            h = -1.0;
-        }
-        // Its high side: box0 + d u >= lo - m.
-        let (d, c) = (self.dbox[axis + 2], lo - m - self.box0[axis + 2]);
-        if d > 0.0 {
-            l = l.max(c * self.inv_dbox[axis + 2]);
-        } else if d < 0.0 {
-            h = h.min(c * self.inv_dbox[axis + 2]);
-        } else if c > 0.0 {
-            h = -1.0;
-        }
-        (l, h)
+        self.swept.axis_times(axis, lo, hi, l, h)
     }
 
     /// Coverage of the fixed-point sample position `(x, y)` by the triangle as it is
@@ -601,8 +666,8 @@ impl MovingTriangle {
     pub fn test(&self, x: i64, y: i64, t: f32) -> Option<Hit> {
         // Away from every edge the edge polynomials decide, as the exact test would.
         if let Some(edges) = &self.edges {
-            let q = [(x - self.min[0]) as f32, (y - self.min[1]) as f32];
-            let u = t - self.t0;
+            let q = [(x - self.swept.min[0]) as f32, (y - self.swept.min[1]) as f32];
+            let u = t - self.swept.t0;
             let w = [edges[0].eval(q, u), edges[1].eval(q, u), edges[2].eval(q, u)];
             if w[0] < -edges[0].margin || w[1] < -edges[1].margin || w[2] < -edges[2].margin {
                 return None;
@@ -614,12 +679,12 @@ impl MovingTriangle {
         }
         // Outside the lerped box (grown against rounding): no hit.
         let (fx, fy) = (x as f32, y as f32);
-        let u = t - self.t0;
-        let m = self.slack;
-        if fx < self.box0[0] + self.dbox[0] * u - m
-            || fy < self.box0[1] + self.dbox[1] * u - m
-            || fx > self.box0[2] + self.dbox[2] * u + m
-            || fy > self.box0[3] + self.dbox[3] * u + m
+        let u = t - self.swept.t0;
+        let m = self.swept.slack;
+        if fx < self.swept.box0[0] + self.swept.dbox[0] * u - m
+            || fy < self.swept.box0[1] + self.swept.dbox[1] * u - m
+            || fx > self.swept.box0[2] + self.swept.dbox[2] * u + m
+            || fy > self.swept.box0[3] + self.swept.dbox[3] * u + m
         {
             return None;
         }
@@ -649,7 +714,7 @@ impl MovingTriangle {
         // within 2^29 units of the origin (samples lie within the guard band's 2^30).
         let near_origin = |v: i64| v.unsigned_abs() < 1 << 29;
         let edges = match &self.edges {
-            Some(edges) if near_origin(self.min[0]) && near_origin(self.min[1]) => edges,
+            Some(edges) if near_origin(self.swept.min[0]) && near_origin(self.swept.min[1]) => edges,
             _ => {
                 for l in (0..LANES).filter(|l| active >> l & 1 != 0) {
                     if let Some(hit) = self.test(i64::from(x[l]), i64::from(y[l]), t[l]) {
@@ -659,11 +724,11 @@ impl MovingTriangle {
                 return;
             }
         };
-        let (ox, oy) = (self.min[0] as i32, self.min[1] as i32);
+        let (ox, oy) = (self.swept.min[0] as i32, self.swept.min[1] as i32);
         let mut w = [[0.0f32; LANES]; 3];
         for l in 0..LANES {
             let q = [x[l].wrapping_sub(ox) as f32, y[l].wrapping_sub(oy) as f32];
-            let u = t[l] - self.t0;
+            let u = t[l] - self.swept.t0;
             for (wk, e) in w.iter_mut().zip(edges) {
                 wk[l] = e.eval(q, u);
             }
@@ -859,8 +924,8 @@ mod tests {
                 let mut y = [0i32; LANES];
                 let mut t = [0f32; LANES];
                 for l in 0..LANES {
-                    x[l] = (m.min[0] + (next(1.0) * (m.max[0] - m.min[0] + 1) as f32) as i64) as i32;
-                    y[l] = (m.min[1] + (next(1.0) * (m.max[1] - m.min[1] + 1) as f32) as i64) as i32;
+                    x[l] = (m.swept.min[0] + (next(1.0) * (m.swept.max[0] - m.swept.min[0] + 1) as f32) as i64) as i32;
+                    y[l] = (m.swept.min[1] + (next(1.0) * (m.swept.max[1] - m.swept.min[1] + 1) as f32) as i64) as i32;
                     t[l] = t0 + next(t1 - t0);
                 }
                 let active = (next(1.0) * 256.0) as u32 | 1;
@@ -950,7 +1015,7 @@ mod tests {
                 let mut span: Option<(i64, i64)> = None;
                 for i in 0..6 {
                     for j in i..6 {
-                        if let Some((a, b)) = polygon_span(&[m.ends[i], m.ends[j]], m.min, m.max, y0, y1) {
+                        if let Some((a, b)) = polygon_span(&[m.ends[i], m.ends[j]], m.swept.min, m.swept.max, y0, y1) {
                             span = Some(span.map_or((a, b), |(c, d)| (c.min(a), d.max(b))));
                         }
                     }

@@ -10,7 +10,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 use streak_cache::{FrameCache, NodeKey, POSITION_SCALE, ShadingCache};
-use streak_raster::{Film, LinearVertex, MovingTriangle, Rect, SampleSet, Tile, TriangleSetup, Visibility};
+use streak_raster::{Film, LinearVertex, Moving, MovingTriangle, Rect, SampleSet, Tile, TriangleSetup, Visibility};
 use streak_shade::{LightSampler, ShadingPoint, Unoccluded, shade_sampled};
 use streak_subdiv::Level;
 
@@ -135,6 +135,16 @@ fn render_bucket(
                         samples.rasterize_mapped_where(setup, None, local, None, test, visibility, tests)
                     }
                     Instance::Moving(m) => samples.rasterize_moving_where(m, local, test, visibility, tests),
+                    Instance::Pair([m, n], second) => {
+                        let coverage = prepared.triangle_coverage(candidates[*second as usize]);
+                        let other = coverage.as_ref().map(|c| move |b: Vec3, cutoff: f32| c.covers(b, cutoff));
+                        let other = other.as_ref().map(|f| f as &dyn Fn(Vec3, f32) -> bool);
+                        let group = [
+                            Moving { moving: m, triangle: local, coverage: test },
+                            Moving { moving: n, triangle: *second, coverage: other },
+                        ];
+                        samples.rasterize_moving_group(&group, visibility, tests)
+                    }
                     Instance::Piece(k, setup, map) => {
                         samples.rasterize_mapped_where(setup, Some(*k), local, Some(*map), test, visibility, tests)
                     }
@@ -303,6 +313,7 @@ fn render_bucket(
 
 /// One instance of a triangle handed to the rasterizer.
 #[derive(Debug, Clone, Copy)]
+#[expect(clippy::large_enum_variant, reason = "built on the stack and handed over by reference, never stored")]
 pub(crate) enum Instance {
     /// A triangle that does not move during the shutter: one setup tested against
     /// the samples of every slice.
@@ -310,6 +321,9 @@ pub(crate) enum Instance {
     /// A triangle whose corners move linearly over a run of slices, tested against
     /// the samples of that time interval at each sample's own time.
     Moving(MovingTriangle),
+    /// Two triangles sharing an edge (the two of a ribbon piece) over the same run,
+    /// rasterized together; the second is the candidate with the given local index.
+    Pair([MovingTriangle; 2], u32),
     /// A piece of a triangle clipped to the camera's depth range, as it is at the
     /// start of slice `k`, with the map of its barycentrics to the whole triangle's.
     Piece(u32, TriangleSetup, Mat3),
@@ -325,110 +339,201 @@ pub(crate) enum Step<'a> {
     Raster(&'a Instance),
 }
 
+/// A linear piece of a vertex's raster path: `(first key, last key, motion)`, as
+/// [`Prepared::vertex_pieces`] gives them.
+type Piece = (u32, u32, Option<LinearVertex>);
+
 /// Builds every candidate triangle over the shutter: one instance per run of slices
 /// in which its three corners move linearly (one for a triangle that does not move),
 /// clipped to the camera's depth range where it leaves it; culls the instances whose
 /// bounds miss `region` or that are degenerate, and hands the rest to `raster(local
-/// index, instance)`. Returns (instances, culled).
+/// index, instance)`. Two consecutive candidates of one mesh that share an edge (the
+/// two triangles of a ribbon piece or of a triangulated quad) are built over the runs
+/// of their four corners and handed over as one [`Instance::Pair`] where both exist:
+/// the rasterizer then visits their pixels once. Returns (instances, culled), which
+/// count triangle instances.
 pub(crate) fn for_each_instance(
     prepared: &Prepared<'_>,
     candidates: &[u32],
     region: Rect,
-    mut raster: impl FnMut(u32, Step<'_>) -> bool,
+    raster: impl FnMut(u32, Step<'_>) -> bool,
 ) -> (u64, u64) {
-    let (rx0, ry0, rx1, ry1) = (region.x0 as f32, region.y0 as f32, region.x1 as f32, region.y1 as f32);
-    let misses = |lo: Vec3, hi: Vec3| hi.x < rx0 || hi.y < ry0 || lo.x >= rx1 || lo.y >= ry1;
-    let (mut instances, mut culled) = (0u64, 0u64);
-    let keys = prepared.keys();
-    // Orthographic views interpolate depth and barycentrics affinely.
-    let ortho = prepared.projection.is_orthographic();
-    let setup = |c: [Vec3; 3], opacity: Option<[f32; 3]>| {
-        TriangleSetup::new(c).map(|s| (if ortho { s.orthographic() } else { s }).with_opacity(opacity))
+    let mut builder = Builder {
+        prepared,
+        region: [region.x0 as f32, region.y0 as f32, region.x1 as f32, region.y1 as f32],
+        ortho: prepared.projection.is_orthographic(),
+        keys: prepared.keys(),
+        instances: 0,
+        culled: 0,
+        raster,
     };
-    let mut pieces: [Vec<(u32, u32, Option<LinearVertex>)>; 3] = Default::default();
+    let triangle = |local: usize| prepared.triangles[candidates[local] as usize];
+    let moves = |tri: Triangle| {
+        let base = prepared.vertex_offset(tri.mesh as usize) as usize;
+        !tri.vertices.iter().all(|&v| prepared.is_still(base + v as usize))
+    };
+    // The second of a pair: the next candidate, the next triangle of the same mesh,
+    // sharing exactly two corners, both triangles moving.
+    let pairs_with_next = |local: usize| {
+        let Some(&next) = candidates.get(local + 1) else { return false };
+        let (a, b) = (triangle(local), triangle(local + 1));
+        next == candidates[local] + 1
+            && a.mesh == b.mesh
+            && b.vertices.iter().filter(|v| a.vertices.contains(v)).count() == 2
+            && moves(a)
+            && moves(b)
+    };
     // Nearest first (by a corner's depth at the shutter's start), so that early depth
     // rejection skips most of what lies behind; the order only changes which of two
     // hits at exactly equal depth a sample keeps.
-    let mut order: Vec<(f32, u32)> = candidates
-        .iter()
-        .enumerate()
-        .map(|(local, &t)| {
-            let tri = prepared.triangles[t as usize];
-            let z = prepared.position(tri.mesh as usize, tri.vertices[0], 0).map_or(f32::INFINITY, |p| p.z);
-            (z, local as u32)
-        })
-        .collect();
+    let mut order: Vec<(f32, u32, bool)> = Vec::with_capacity(candidates.len());
+    let mut local = 0;
+    while local < candidates.len() {
+        let tri = triangle(local);
+        let z = prepared.position(tri.mesh as usize, tri.vertices[0], 0).map_or(f32::INFINITY, |p| p.z);
+        let paired = pairs_with_next(local);
+        order.push((z, local as u32, paired));
+        local += if paired { 2 } else { 1 };
+    }
     order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    for &(_, local) in &order {
-        let t = candidates[local as usize];
-        let tri = prepared.triangles[t as usize];
+    let mut pieces: [Vec<Piece>; 3] = Default::default();
+    let mut runs_of: [Vec<(u32, u32, [Piece; 3])>; 2] = Default::default();
+    for &(_, local, paired) in &order {
+        let tri = triangle(local as usize);
         let mesh = tri.mesh as usize;
-        let base = prepared.vertex_offset(mesh) as usize;
-        let opacity = corner_opacity(prepared, tri);
-        if tri.vertices.iter().all(|&v| prepared.is_still(base + v as usize)) {
-            let corners = tri.vertices.map(|v| prepared.position(mesh, v, 0));
-            if let [Some(a), Some(b), Some(c)] = corners {
-                let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
-                match setup([a, b, c], opacity) {
-                    Some(setup) if !misses(lo, hi) => {
-                        instances += 1;
-                        raster(local, Step::Raster(&Instance::Still(setup)));
-                    }
-                    _ => culled += 1,
-                }
+        if !paired {
+            if !moves(tri) {
+                builder.still(local, tri);
                 continue;
             }
-        }
-        for (i, &v) in tri.vertices.iter().enumerate() {
-            prepared.vertex_pieces(mesh, v, &mut pieces[i]);
-        }
-        // Runs in which every corner stays on one linear piece.
-        let mut cursor = [0usize; 3];
-        let mut start = 0u32;
-        while start + 1 < keys.max(2) && cursor.iter().zip(&pieces).all(|(&c, p)| c < p.len()) {
-            let current = [0, 1, 2].map(|i| pieces[i][cursor[i]]);
-            let end = current.iter().map(|p| p.1).min().unwrap_or(start + 1).max(start + 1);
-            let (t0, t1) = (key_time(start, keys), key_time(end, keys));
-            match current.map(|p| p.2) {
-                [Some(a), Some(b), Some(c)] => {
-                    let ends = [a.at(t0), b.at(t0), c.at(t0), a.at(t1), b.at(t1), c.at(t1)];
-                    let lo = ends.iter().fold(Vec3::INFINITY, |m, p| m.min(*p));
-                    let hi = ends.iter().fold(Vec3::NEG_INFINITY, |m, p| m.max(*p));
-                    // Behind what the bucket already sees there (snapping moves corners by
-                    // at most half a fixed-point step: a hundredth of a pixel covers it).
-                    let pad = Vec3::new(0.01, 0.01, 0.0);
-                    if misses(lo, hi) || raster(local, Step::Occluded { lo: lo - pad, hi: hi + pad }) {
-                        culled += 1;
-                    } else {
-                        let m = MovingTriangle::new([a, b, c], t0, if end + 1 >= keys { 1.0 } else { t1 });
-                        match m.map(|m| (if ortho { m.orthographic() } else { m }).with_opacity(opacity)) {
-                            Some(m) => {
-                                instances += 1;
-                                raster(local, Step::Raster(&Instance::Moving(m)));
-                            }
-                            None => culled += 1,
-                        }
-                    }
-                }
-                // Partly outside the depth range (exact paths: runs of one slice):
-                // rasterize the pieces inside it, as they are at the slice's start.
-                _ => {
-                    for k in start..end {
-                        prepared.clipped_pieces(mesh, tri.vertices, k, |corners, m| {
-                            let lo = corners[0].min(corners[1]).min(corners[2]);
-                            let hi = corners[0].max(corners[1]).max(corners[2]);
-                            match setup(corners, opacity) {
-                                Some(setup) if !misses(lo, hi) => {
-                                    instances += 1;
-                                    raster(local, Step::Raster(&Instance::Piece(k, setup, m)));
-                                }
-                                _ => culled += 1,
-                            }
-                        });
-                    }
-                }
+            for (i, &v) in tri.vertices.iter().enumerate() {
+                prepared.vertex_pieces(mesh, v, &mut pieces[i]);
             }
-            for i in 0..3 {
+            builder.runs(&pieces[..3], |b, start, end, current| {
+                b.run(local, tri, [current[0], current[1], current[2]], start, end);
+            });
+            continue;
+        }
+        // Each triangle over its own runs (the runs decide the setup's rounding, so a
+        // triangle's hits do not depend on whether it is paired, hence on the
+        // bucket), the two together over the runs they share.
+        let second = triangle(local as usize + 1);
+        let Some(fourth) = second.vertices.iter().position(|v| !tri.vertices.contains(v)) else { continue };
+        for (runs, t) in runs_of.iter_mut().zip([tri, second]) {
+            for (i, &v) in t.vertices.iter().enumerate() {
+                prepared.vertex_pieces(mesh, v, &mut pieces[i]);
+            }
+            runs.clear();
+            builder.runs(&pieces[..3], |_, start, end, current| {
+                runs.push((start, end, [current[0], current[1], current[2]]));
+            });
+        }
+        let (mut i, mut j) = (0, 0);
+        let [first, other] = &runs_of;
+        while i < first.len() || j < other.len() {
+            match (first.get(i), other.get(j)) {
+                (Some(&(s0, e0, c0)), Some(&(s1, e1, c1))) if (s0, e0) == (s1, e1) => {
+                    builder.pair_run([(local, tri, c0), (local + 1, second, c1)], fourth, s0, e0);
+                    (i, j) = (i + 1, j + 1);
+                }
+                // Otherwise the run that starts first (the first triangle's on a tie).
+                (Some(&(s0, e0, c0)), next) if next.is_none_or(|n| n.0 >= s0) => {
+                    builder.run(local, tri, c0, s0, e0);
+                    i += 1;
+                }
+                (_, Some(&(s1, e1, c1))) => {
+                    builder.run(local + 1, second, c1, s1, e1);
+                    j += 1;
+                }
+                _ => break,
+            }
+        }
+    }
+    (builder.instances, builder.culled)
+}
+
+/// The instancing of one bucket's candidates ([`for_each_instance`]).
+struct Builder<'p, F> {
+    prepared: &'p Prepared<'p>,
+    /// The region's pixel bounds (x0, y0, x1, y1).
+    region: [f32; 4],
+    /// Orthographic views interpolate depth and barycentrics affinely.
+    ortho: bool,
+    keys: u32,
+    instances: u64,
+    culled: u64,
+    raster: F,
+}
+
+impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
+    fn misses(&self, lo: Vec3, hi: Vec3) -> bool {
+        let [x0, y0, x1, y1] = self.region;
+        hi.x < x0 || hi.y < y0 || lo.x >= x1 || lo.y >= y1
+    }
+
+    fn setup(&self, c: [Vec3; 3], opacity: Option<[f32; 3]>) -> Option<TriangleSetup> {
+        TriangleSetup::new(c).map(|s| (if self.ortho { s.orthographic() } else { s }).with_opacity(opacity))
+    }
+
+    fn moving(&self, tri: Triangle, c: [LinearVertex; 3], t0: f32, t1: f32) -> Option<MovingTriangle> {
+        let m = MovingTriangle::new(c, t0, t1)?;
+        Some((if self.ortho { m.orthographic() } else { m }).with_opacity(corner_opacity(self.prepared, tri)))
+    }
+
+    /// The shutter interval of the run from key `start` to key `end` (the last one
+    /// closed at the shutter's end).
+    fn interval(&self, start: u32, end: u32) -> (f32, f32) {
+        let t1 = if end + 1 >= self.keys { 1.0 } else { key_time(end, self.keys) };
+        (key_time(start, self.keys), t1)
+    }
+
+    /// Whether the box `lo..hi` is culled: outside the region, or behind what the
+    /// bucket already sees there (snapping moves corners by at most half a
+    /// fixed-point step: a hundredth of a pixel covers it).
+    fn culls(&mut self, local: u32, lo: Vec3, hi: Vec3) -> bool {
+        let pad = Vec3::new(0.01, 0.01, 0.0);
+        self.misses(lo, hi) || (self.raster)(local, Step::Occluded { lo: lo - pad, hi: hi + pad })
+    }
+
+    /// A triangle that does not move: one instance for the shutter.
+    fn still(&mut self, local: u32, tri: Triangle) {
+        let mesh = tri.mesh as usize;
+        let corners = tri.vertices.map(|v| self.prepared.position(mesh, v, 0));
+        let [Some(a), Some(b), Some(c)] = corners else {
+            // Partly outside the depth range: clipped per slice, as a moving one.
+            let mut pieces: [Vec<Piece>; 3] = Default::default();
+            for (i, &v) in tri.vertices.iter().enumerate() {
+                self.prepared.vertex_pieces(mesh, v, &mut pieces[i]);
+            }
+            self.runs(&pieces, |b, start, end, current| {
+                b.run(local, tri, [current[0], current[1], current[2]], start, end);
+            });
+            return;
+        };
+        let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
+        match self.setup([a, b, c], corner_opacity(self.prepared, tri)) {
+            Some(setup) if !self.misses(lo, hi) => {
+                self.instances += 1;
+                (self.raster)(local, Step::Raster(&Instance::Still(setup)));
+            }
+            _ => self.culled += 1,
+        }
+    }
+
+    /// Calls `run(self, start key, end key, current pieces)` for each run of keys in
+    /// which every one of `pieces` (a corner's) stays on one linear piece.
+    fn runs(&mut self, pieces: &[Vec<Piece>], mut run: impl FnMut(&mut Self, u32, u32, &[Piece])) {
+        let mut cursor = [0usize; 4];
+        let mut current = [(0, 0, None); 4];
+        let n = pieces.len().min(4);
+        let mut start = 0u32;
+        while start + 1 < self.keys.max(2) && (0..n).all(|i| cursor[i] < pieces[i].len()) {
+            for i in 0..n {
+                current[i] = pieces[i][cursor[i]];
+            }
+            let end = current[..n].iter().map(|p| p.1).min().unwrap_or(start + 1).max(start + 1);
+            run(self, start, end, &current[..n]);
+            for i in 0..n {
                 if pieces[i][cursor[i]].1 <= end {
                     cursor[i] += 1;
                 }
@@ -436,7 +541,92 @@ pub(crate) fn for_each_instance(
             start = end;
         }
     }
-    (instances, culled)
+
+    /// One triangle over the run from key `start` to `end`, its corners on the
+    /// pieces `current`.
+    fn run(&mut self, local: u32, tri: Triangle, current: [Piece; 3], start: u32, end: u32) {
+        let (t0, t1) = self.interval(start, end);
+        match current.map(|p| p.2) {
+            [Some(a), Some(b), Some(c)] => {
+                let ends = [a.at(t0), b.at(t0), c.at(t0), a.at(t1), b.at(t1), c.at(t1)];
+                let (lo, hi) = bounds(&ends);
+                if self.culls(local, lo, hi) {
+                    self.culled += 1;
+                    return;
+                }
+                match self.moving(tri, [a, b, c], t0, t1) {
+                    Some(m) => {
+                        self.instances += 1;
+                        (self.raster)(local, Step::Raster(&Instance::Moving(m)));
+                    }
+                    None => self.culled += 1,
+                }
+            }
+            // Partly outside the depth range (exact paths: runs of one slice):
+            // rasterize the pieces inside it, as they are at the slice's start.
+            _ => {
+                let opacity = corner_opacity(self.prepared, tri);
+                for k in start..end {
+                    self.prepared.clipped_pieces(tri.mesh as usize, tri.vertices, k, |corners, m| {
+                        let (lo, hi) = bounds(&corners);
+                        match self.setup(corners, opacity) {
+                            Some(setup) if !self.misses(lo, hi) => {
+                                self.instances += 1;
+                                (self.raster)(local, Step::Raster(&Instance::Piece(k, setup, m)));
+                            }
+                            _ => self.culled += 1,
+                        }
+                    });
+                }
+            }
+        }
+    }
+
+    /// Two triangles sharing an edge over a run of both, their corners on the pieces
+    /// given with them (corner `fourth` of the second is the one the first does not
+    /// have): culled together by the box of the four corners, and rasterized
+    /// together when both exist; each alone where the other does not (degenerate,
+    /// or partly outside the depth range).
+    fn pair_run(&mut self, pair: [(u32, Triangle, [Piece; 3]); 2], fourth: usize, start: u32, end: u32) {
+        let (t0, t1) = self.interval(start, end);
+        let [(a, ta, first), (b, tb, second)] = pair;
+        let ([Some(p), Some(q), Some(r)], [Some(d), Some(e), Some(f)]) = (first.map(|c| c.2), second.map(|c| c.2))
+        else {
+            self.run(a, ta, first, start, end);
+            self.run(b, tb, second, start, end);
+            return;
+        };
+        let ends = [p, q, r, [d, e, f][fourth.min(2)]].map(|v| [v.at(t0), v.at(t1)]);
+        let (lo, hi) = bounds(ends.as_flattened());
+        if self.culls(a, lo, hi) {
+            self.culled += 2;
+            return;
+        }
+        let one = self.moving(ta, [p, q, r], t0, t1);
+        let other = self.moving(tb, [d, e, f], t0, t1);
+        match (one, other) {
+            (Some(m), Some(n)) => {
+                self.instances += 2;
+                (self.raster)(a, Step::Raster(&Instance::Pair([m, n], b)));
+            }
+            (one, other) => {
+                for (m, local) in [(one, a), (other, b)] {
+                    match m {
+                        Some(m) => {
+                            self.instances += 1;
+                            (self.raster)(local, Step::Raster(&Instance::Moving(m)));
+                        }
+                        None => self.culled += 1,
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The box of `points`.
+fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
+    points.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)))
 }
 
 /// The opacity at a triangle's corners, when its mesh gives one per vertex

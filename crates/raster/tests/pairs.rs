@@ -1,0 +1,97 @@
+//! Two moving triangles rasterized together see exactly what they see one after the
+//! other.
+
+use glam::Vec3;
+use proptest::prelude::*;
+use streak_raster::{LinearVertex, Moving, MovingTriangle, Rect, SampleSet, Visibility};
+
+/// A corner at `p` at the interval's start moving by `d` per unit of shutter.
+fn corner(p: (f32, f32, f32), d: (f32, f32, f32)) -> LinearVertex {
+    LinearVertex { position: Vec3::new(p.0, p.1, 1.0 + p.2), velocity: Vec3::new(d.0, d.1, d.2), time: 0.0 }
+}
+
+fn point() -> impl Strategy<Value = (f32, f32, f32)> {
+    (0.0f32..24.0, 0.0f32..24.0, 0.0f32..1.0)
+}
+
+fn motion() -> impl Strategy<Value = (f32, f32, f32)> {
+    (-30.0f32..30.0, -30.0f32..30.0, -0.5f32..0.5)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    #[test]
+    fn a_pair_sees_what_its_triangles_see_one_after_the_other(
+        quad in proptest::collection::vec((point(), motion()), 4),
+        occluder in proptest::collection::vec((point(), motion()), 3),
+        // Slow motion too: pixels see a triangle over many strata (the lanes path).
+        slow in any::<bool>(),
+        spp in prop_oneof![Just(4u32), Just(16), Just(64)],
+        run in (0u32..4, 1u32..5),
+        seed in any::<u32>(),
+    ) {
+        let scale = if slow { 0.05 } else { 1.0 };
+        let c = |&(p, d): &((f32, f32, f32), (f32, f32, f32))| corner(p, (d.0 * scale, d.1 * scale, d.2));
+        let [a, b, cc, d] = [c(&quad[0]), c(&quad[1]), c(&quad[2]), c(&quad[3])];
+        let (t0, t1) = (run.0 as f32 / 4.0, ((run.0 + run.1) as f32 / 4.0).min(1.0));
+        // A quad split along a diagonal, as a ribbon piece is.
+        let (Some(first), Some(second)) = (MovingTriangle::new([a, b, cc], t0, t1), MovingTriangle::new([a, cc, d], t0, t1))
+        else {
+            return Ok(());
+        };
+        let region = Rect { x0: 2, y0: 3, x1: 22, y1: 21 };
+        let mut samples = SampleSet::default();
+        samples.generate(region, spp, 4, seed);
+        let mut tests = vec![0u32; region.area()];
+        // Something already seen in front of or behind them, for early rejection.
+        let mut start = Visibility::default();
+        start.reset(samples.len());
+        if let Some(o) = MovingTriangle::new([c(&occluder[0]), c(&occluder[1]), c(&occluder[2])], 0.0, 1.0) {
+            samples.rasterize_moving(&o, 7, &mut start, &mut tests);
+        }
+        let mut apart = start.clone();
+        samples.rasterize_moving(&first, 0, &mut apart, &mut tests);
+        samples.rasterize_moving(&second, 1, &mut apart, &mut tests);
+        let mut together = start.clone();
+        let group = [
+            Moving { moving: &first, triangle: 0, coverage: None },
+            Moving { moving: &second, triangle: 1, coverage: None },
+        ];
+        samples.rasterize_moving_group(&group, &mut together, &mut tests);
+        let seen = (0..samples.len()).filter(|&i| matches!(apart.triangle[i], 0 | 1)).count();
+        for i in 0..samples.len() {
+            prop_assert_eq!(apart.triangle[i], together.triangle[i], "sample {} ({} seen by the pair)", i, seen);
+            prop_assert_eq!(apart.depth[i].to_bits(), together.depth[i].to_bits());
+            prop_assert_eq!(apart.barycentrics[i], together.barycentrics[i]);
+        }
+    }
+}
+
+#[test]
+fn a_pair_over_different_intervals_is_rasterized_one_by_one() {
+    let a = corner((4.0, 4.0, 0.0), (8.0, 0.0, 0.0));
+    let b = corner((12.0, 5.0, 0.0), (8.0, 0.0, 0.0));
+    let c = corner((6.0, 14.0, 0.0), (8.0, 0.0, 0.0));
+    let d = corner((3.0, 12.0, 0.0), (8.0, 0.0, 0.0));
+    let first = MovingTriangle::new([a, b, c], 0.0, 0.5).expect("in front");
+    let second = MovingTriangle::new([a, c, d], 0.5, 1.0).expect("in front");
+    let region = Rect { x0: 0, y0: 0, x1: 24, y1: 20 };
+    let mut samples = SampleSet::default();
+    samples.generate(region, 16, 4, 3);
+    let mut tests = vec![0u32; region.area()];
+    let mut apart = Visibility::default();
+    apart.reset(samples.len());
+    samples.rasterize_moving(&first, 0, &mut apart, &mut tests);
+    samples.rasterize_moving(&second, 1, &mut apart, &mut tests);
+    let mut together = Visibility::default();
+    together.reset(samples.len());
+    let group = [
+        Moving { moving: &first, triangle: 0, coverage: None },
+        Moving { moving: &second, triangle: 1, coverage: None },
+    ];
+    samples.rasterize_moving_group(&group, &mut together, &mut tests);
+    assert!((0..samples.len()).filter(|&i| apart.is_hit(i)).count() > 100);
+    assert_eq!(apart.triangle, together.triangle);
+    assert_eq!(apart.depth, together.depth);
+}
