@@ -120,7 +120,8 @@ fn render_bucket(
     // Geometry: every candidate over every slice, each sample testing it at its own time.
     let clock = Instant::now();
     let (samples, visibility, tests) = (&s.samples, &mut s.visibility, &mut s.tests);
-    let (instances, culled) = for_each_instance(prepared, candidates, region, |local, step| {
+    let slices = &prepared.bin_slices[index];
+    let (instances, culled) = for_each_instance(prepared, candidates, slices, region, |local, step| {
         match step {
             Step::Occluded { lo, hi } => {
                 return samples.occluded(visibility, [lo.x, lo.y], [hi.x, hi.y], lo.z * (1.0 - 1e-5));
@@ -339,12 +340,16 @@ pub(crate) enum Step<'a> {
     Raster(&'a Instance),
 }
 
+/// Every slice, for runs not limited by the binning.
+const ALL_SLICES: [u16; 2] = [0, u16::MAX];
+
 /// A linear piece of a vertex's raster path: `(first key, last key, motion)`, as
 /// [`Prepared::vertex_pieces`] gives them.
 type Piece = (u32, u32, Option<LinearVertex>);
 
 /// Builds every candidate triangle over the shutter: one instance per run of slices
-/// in which its three corners move linearly (one for a triangle that does not move),
+/// in which its three corners move linearly (one for a triangle that does not move)
+/// and that reaches its `slices` (first and last, per candidate; the binning's),
 /// clipped to the camera's depth range where it leaves it; culls the instances whose
 /// bounds miss `region` or that are degenerate, and hands the rest to `raster(local
 /// index, instance)`. Two consecutive candidates of one mesh that share an edge (the
@@ -355,6 +360,7 @@ type Piece = (u32, u32, Option<LinearVertex>);
 pub(crate) fn for_each_instance(
     prepared: &Prepared<'_>,
     candidates: &[u32],
+    slices: &[[u16; 2]],
     region: Rect,
     raster: impl FnMut(u32, Step<'_>) -> bool,
 ) -> (u64, u64) {
@@ -406,10 +412,11 @@ pub(crate) fn for_each_instance(
                 builder.still(local, tri);
                 continue;
             }
+            let span = slices.get(local as usize).copied().unwrap_or(ALL_SLICES);
             for (i, &v) in tri.vertices.iter().enumerate() {
-                prepared.vertex_pieces(mesh, v, &mut pieces[i]);
+                prepared.vertex_pieces(mesh, v, span, &mut pieces[i]);
             }
-            builder.runs(&pieces[..3], |b, start, end, current| {
+            builder.runs(&pieces[..3], span, |b, start, end, current| {
                 b.run(local, tri, [current[0], current[1], current[2]], start, end);
             });
             continue;
@@ -419,12 +426,13 @@ pub(crate) fn for_each_instance(
         // bucket), the two together over the runs they share.
         let second = triangle(local as usize + 1);
         let Some(fourth) = second.vertices.iter().position(|v| !tri.vertices.contains(v)) else { continue };
-        for (runs, t) in runs_of.iter_mut().zip([tri, second]) {
+        for ((runs, t), l) in runs_of.iter_mut().zip([tri, second]).zip([local, local + 1]) {
+            let span = slices.get(l as usize).copied().unwrap_or(ALL_SLICES);
             for (i, &v) in t.vertices.iter().enumerate() {
-                prepared.vertex_pieces(mesh, v, &mut pieces[i]);
+                prepared.vertex_pieces(mesh, v, span, &mut pieces[i]);
             }
             runs.clear();
-            builder.runs(&pieces[..3], |_, start, end, current| {
+            builder.runs(&pieces[..3], span, |_, start, end, current| {
                 runs.push((start, end, [current[0], current[1], current[2]]));
             });
         }
@@ -503,9 +511,9 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
             // Partly outside the depth range: clipped per slice, as a moving one.
             let mut pieces: [Vec<Piece>; 3] = Default::default();
             for (i, &v) in tri.vertices.iter().enumerate() {
-                self.prepared.vertex_pieces(mesh, v, &mut pieces[i]);
+                self.prepared.vertex_pieces(mesh, v, ALL_SLICES, &mut pieces[i]);
             }
-            self.runs(&pieces, |b, start, end, current| {
+            self.runs(&pieces, ALL_SLICES, |b, start, end, current| {
                 b.run(local, tri, [current[0], current[1], current[2]], start, end);
             });
             return;
@@ -521,18 +529,24 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
     }
 
     /// Calls `run(self, start key, end key, current pieces)` for each run of keys in
-    /// which every one of `pieces` (a corner's) stays on one linear piece.
-    fn runs(&mut self, pieces: &[Vec<Piece>], mut run: impl FnMut(&mut Self, u32, u32, &[Piece])) {
+    /// which every one of `pieces` (a corner's) stays on one linear piece and that
+    /// reaches a slice of `span` (first and last).
+    fn runs(&mut self, pieces: &[Vec<Piece>], span: [u16; 2], mut run: impl FnMut(&mut Self, u32, u32, &[Piece])) {
         let mut cursor = [0usize; 4];
         let mut current = [(0, 0, None); 4];
         let n = pieces.len().min(4);
-        let mut start = 0u32;
-        while start + 1 < self.keys.max(2) && (0..n).all(|i| cursor[i] < pieces[i].len()) {
+        let (first, last) = (u32::from(span[0]), u32::from(span[1]));
+        // The run through slice `first` starts where the last of the corners' pieces
+        // through it does.
+        let mut start = pieces[..n].iter().filter_map(|p| p.first()).map(|p| p.0).max().unwrap_or(0);
+        while start <= last && start + 1 < self.keys.max(2) && (0..n).all(|i| cursor[i] < pieces[i].len()) {
             for i in 0..n {
                 current[i] = pieces[i][cursor[i]];
             }
             let end = current[..n].iter().map(|p| p.1).min().unwrap_or(start + 1).max(start + 1);
-            run(self, start, end, &current[..n]);
+            if end > first {
+                run(self, start, end, &current[..n]);
+            }
             for i in 0..n {
                 if pieces[i][cursor[i]].1 <= end {
                     cursor[i] += 1;
@@ -1042,6 +1056,72 @@ const LIGHT_DIMENSION: u32 = 1 << 20;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The visibility of bucket `index` with every candidate built over `slices`
+    /// (per candidate), and the number of instances rasterized.
+    fn bucket_visibility(prepared: &Prepared<'_>, index: usize, slices: &[[u16; 2]], margin: i32) -> (Visibility, u64) {
+        let region = prepared.grid.bucket(index).rect.padded(margin, prepared.grid.image());
+        let mut samples = SampleSet::default();
+        samples.generate(region, 8, prepared.slices(), 5);
+        let mut visibility = Visibility::default();
+        visibility.reset(samples.len());
+        let mut tests = vec![0u32; region.area()];
+        let candidates = &prepared.bins[index];
+        let (instances, _) = for_each_instance(prepared, candidates, slices, region, |local, step| {
+            let Step::Raster(instance) = step else { return false };
+            match instance {
+                Instance::Still(s) => samples.rasterize_mapped(s, None, local, None, &mut visibility, &mut tests),
+                Instance::Moving(m) => samples.rasterize_moving(m, local, &mut visibility, &mut tests),
+                Instance::Pair([m, n], second) => {
+                    let group = [
+                        Moving { moving: m, triangle: local, coverage: None },
+                        Moving { moving: n, triangle: *second, coverage: None },
+                    ];
+                    samples.rasterize_moving_group(&group, &mut visibility, &mut tests)
+                }
+                Instance::Piece(k, s, map) => {
+                    samples.rasterize_mapped(s, Some(*k), local, Some(*map), &mut visibility, &mut tests)
+                }
+            };
+            false
+        });
+        (visibility, instances)
+    }
+
+    #[test]
+    fn runs_outside_the_binned_slices_see_nothing() {
+        // The built-in fur ball, moving fast, in small buckets: most triangles reach a
+        // bucket during a few slices only.
+        let scene = streak_scene::builtin::fur_ball();
+        let options = RenderOptions {
+            width: 96,
+            height: 72,
+            spp: 8,
+            time_slices: 8,
+            bucket_size: 8,
+            shadows: false,
+            // A filter reaching into the neighbours: regions wider than buckets.
+            filter: streak_raster::Filter::new(streak_raster::FilterKind::Gaussian, 2.0).expect("valid filter"),
+            ..RenderOptions::default()
+        };
+        let prepared = Prepared::new(&scene, &options).expect("valid scene");
+        let (mut limited, mut skipped) = (0, 0u64);
+        assert!(options.filter.margin() == 2);
+        for index in 0..prepared.grid.len() {
+            let slices = &prepared.bin_slices[index];
+            let all = vec![ALL_SLICES; slices.len()];
+            let margin = options.filter.margin();
+            let (within, n) = bucket_visibility(&prepared, index, slices, margin);
+            let (whole, m) = bucket_visibility(&prepared, index, &all, margin);
+            assert_eq!(within.triangle, whole.triangle, "bucket {index}");
+            assert_eq!(within.depth, whole.depth, "bucket {index}");
+            assert_eq!(within.barycentrics, whole.barycentrics, "bucket {index}");
+            limited += slices.iter().filter(|s| **s != [0, prepared.slices() as u16 - 1]).count();
+            skipped += m - n;
+        }
+        // The spans do skip work: slices left out, and instances not built.
+        assert!(limited > 1000 && skipped > 100, "{limited} limited spans, {skipped} instances skipped");
+    }
 
     #[test]
     fn the_generic_locate_agrees_with_the_subdivision_tables() {

@@ -275,10 +275,16 @@ pub fn build_instances(scene: &Scene, options: &RenderOptions) -> Result<Instanc
     let mut counts = InstanceCounts::default();
     for index in 0..prepared.grid.len() {
         let region = prepared.grid.bucket(index).rect.padded(options.filter.margin(), prepared.grid.image());
-        let (instances, culled) = bucket::for_each_instance(&prepared, &prepared.bins[index], region, |_, step| {
-            std::hint::black_box(step);
-            false
-        });
+        let (instances, culled) = bucket::for_each_instance(
+            &prepared,
+            &prepared.bins[index],
+            &prepared.bin_slices[index],
+            region,
+            |_, step| {
+                std::hint::black_box(step);
+                false
+            },
+        );
         counts.instances += instances;
         counts.culled += culled;
     }

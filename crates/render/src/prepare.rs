@@ -179,6 +179,10 @@ pub(crate) struct Prepared<'s> {
     knots: Vec<Knot>,
     /// Triangle ids per bucket, ascending.
     pub bins: Vec<Vec<u32>>,
+    /// Per bucket, per binned triangle, the first and last slice (key segment) in
+    /// which its corners' box can reach the bucket's padded region: its runs outside
+    /// them see nothing there and are not built.
+    pub bin_slices: Vec<Vec<[u16; 2]>>,
     /// Per triangle, its undersampling level (from the shading rate, or the fixed
     /// level for every triangle).
     pub levels: Vec<streak_subdiv::Level>,
@@ -291,6 +295,7 @@ impl<'s> Prepared<'s> {
             knot_start: Vec::new(),
             knots: Vec::new(),
             bins: vec![Vec::new(); grid.len()],
+            bin_slices: vec![Vec::new(); grid.len()],
             edges: Vec::new(),
             levels: Vec::new(),
             areas: Vec::new(),
@@ -340,7 +345,7 @@ impl<'s> Prepared<'s> {
             prepared.texel_scales = prepared.texel_scales();
         }
         let bounds = prepared.linearize_and_bound(options.motion_tolerance);
-        prepared.bin(&bounds, options.filter.radius);
+        prepared.bin(&bounds, options.filter.radius, options.filter.margin());
         if options.shadows && prepared.lights.iter().any(streak_shade::Light::casts_shadows) {
             let regular = options.shading == crate::ShadingMode::Regular;
             prepared.shadows = Some(crate::shadow::ShadowBvh::build(&prepared, regular)?);
@@ -473,18 +478,20 @@ impl<'s> Prepared<'s> {
         self.vertex_offset[mesh]
     }
 
-    /// The pieces of vertex `v` of `mesh`'s raster path over the shutter, into `out`:
-    /// `(first key, last key, motion)`, each piece linear from its first key to its
-    /// last, consecutive pieces sharing a key; `None` where the vertex leaves the
-    /// depth range. Every triangle sharing the vertex gets the same pieces, so they
-    /// compute the same position at any moment.
-    pub fn vertex_pieces(&self, mesh: usize, v: u32, out: &mut Vec<(u32, u32, Option<LinearVertex>)>) {
+    /// The pieces of vertex `v` of `mesh`'s raster path over the shutter that reach
+    /// the slices `span` (first and last), into `out`: `(first key, last key,
+    /// motion)`, each piece linear from its first key to its last, consecutive pieces
+    /// sharing a key; `None` where the vertex leaves the depth range. Every triangle
+    /// sharing the vertex gets the same pieces, so they compute the same position at
+    /// any moment.
+    pub fn vertex_pieces(&self, mesh: usize, v: u32, span: [u16; 2], out: &mut Vec<(u32, u32, Option<LinearVertex>)>) {
         out.clear();
         let last = self.keys - 1;
         if last == 0 {
             out.push((0, 0, self.position(mesh, v, 0).map(LinearVertex::still)));
             return;
         }
+        let (first, end) = (u32::from(span[0]), u32::from(span[1]).saturating_add(1));
         let piece = |k0: u32, p0: Option<Vec3>, k1: u32, p1: Option<Vec3>| {
             let (t0, t1) = (key_time(k0, self.keys), key_time(k1, self.keys));
             let motion = p0.zip(p1).map(|(a, b)| {
@@ -497,8 +504,8 @@ impl<'s> Prepared<'s> {
             (k0, k1, motion)
         };
         if !self.linear[mesh] {
-            let mut previous = self.exact_position(mesh, v, 0);
-            for k in 1..=last {
+            let mut previous = self.exact_position(mesh, v, first.min(last - 1));
+            for k in first.min(last - 1) + 1..=last.min(end) {
                 let next = self.exact_position(mesh, v, k);
                 out.push(piece(k - 1, previous, k, next));
                 previous = next;
@@ -507,10 +514,10 @@ impl<'s> Prepared<'s> {
         }
         let g = (self.vertex_offset[mesh] + v) as usize;
         let knots = &self.knots[self.knot_start[g] as usize..self.knot_start[g + 1] as usize];
-        for w in knots.windows(2) {
+        for w in knots.windows(2).filter(|w| w[1].slice > first && w[0].slice < end) {
             out.push(piece(w[0].slice, Some(w[0].position), w[1].slice, Some(w[1].position)));
         }
-        if out.is_empty() {
+        if knots.len() < 2 {
             let p = knots.first().map(|k| k.position);
             out.push((0, last, p.map(LinearVertex::still)));
         }
@@ -747,33 +754,114 @@ impl<'s> Prepared<'s> {
     }
 
     /// Hands each triangle to every bucket its motion bounds (grown by the filter
-    /// radius) overlap.
-    fn bin(&mut self, vertex_bounds: &[(Vec2, Vec2)], filter_radius: f32) {
-        for (t, tri) in self.triangles.iter().enumerate() {
-            let base = self.vertex_offset[tri.mesh as usize] as usize;
-            let mut lo = Vec2::splat(f32::INFINITY);
-            let mut hi = Vec2::splat(f32::NEG_INFINITY);
-            let mut clipped = false;
-            for &v in &tri.vertices {
-                let (a, b) = vertex_bounds[base + v as usize];
-                clipped |= a.is_nan();
-                lo = lo.min(a);
-                hi = hi.max(b);
-            }
-            if clipped {
-                (lo, hi) = self.clipped_bounds(tri);
-            }
-            if !(lo.x <= hi.x && lo.y <= hi.y) {
-                continue;
-            }
-            // Samples lie within half a pixel... the filter reaches `radius` further.
-            let reach = filter_radius.max(0.5);
-            let Some((cols, rows)) = self.grid.overlapping(lo - reach, hi + reach) else { continue };
-            for r in rows {
-                for c in cols.clone() {
-                    self.bins[(r * self.grid.columns() + c) as usize].push(t as u32);
+    /// radius) overlap, with the slices in which it can reach the bucket's region
+    /// (the bucket padded by the filter `margin`); a triangle that reaches the region
+    /// in none is not handed to it.
+    fn bin(&mut self, vertex_bounds: &[(Vec2, Vec2)], filter_radius: f32, margin: i32) {
+        use rayon::prelude::*;
+        const CHUNK: usize = 4096;
+        let last = self.keys.saturating_sub(1);
+        let all = [0, last.saturating_sub(1).min(u32::from(u16::MAX)) as u16];
+        // (bucket, triangle, slices), in triangle order per chunk.
+        let this = &*self;
+        let chunks: Vec<Vec<(u32, u32, [u16; 2])>> = this
+            .triangles
+            .par_chunks(CHUNK)
+            .enumerate()
+            .map(|(ci, chunk)| {
+                let mut out = Vec::new();
+                // The triangle's runs and their boxes (linearized meshes).
+                let mut runs = Vec::new();
+                for (i, tri) in chunk.iter().enumerate() {
+                    let t = (ci * CHUNK + i) as u32;
+                    let base = this.vertex_offset[tri.mesh as usize] as usize;
+                    let mut lo = Vec2::splat(f32::INFINITY);
+                    let mut hi = Vec2::splat(f32::NEG_INFINITY);
+                    let mut clipped = false;
+                    for &v in &tri.vertices {
+                        let (a, b) = vertex_bounds[base + v as usize];
+                        clipped |= a.is_nan();
+                        lo = lo.min(a);
+                        hi = hi.max(b);
+                    }
+                    if clipped {
+                        (lo, hi) = this.clipped_bounds(tri);
+                    }
+                    if !(lo.x <= hi.x && lo.y <= hi.y) {
+                        continue;
+                    }
+                    // Samples lie within half a pixel... the filter reaches `radius` further.
+                    let reach = filter_radius.max(0.5);
+                    let Some((cols, rows)) = this.grid.overlapping(lo - reach, hi + reach) else { continue };
+                    let keyed = this.linear[tri.mesh as usize] && !clipped && last > 0;
+                    if keyed {
+                        this.run_boxes(base, tri.vertices, &mut runs);
+                    }
+                    for r in rows {
+                        for c in cols.clone() {
+                            let index = r * this.grid.columns() + c;
+                            let slices = if keyed {
+                                let region = this.grid.bucket(index as usize).rect.padded(margin, this.grid.image());
+                                let Some(slices) = reaching(&runs, region) else { continue };
+                                slices
+                            } else {
+                                all
+                            };
+                            out.push((index, t, slices));
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        for (index, t, slices) in chunks.into_iter().flatten() {
+            self.bins[index as usize].push(t);
+            self.bin_slices[index as usize].push(slices);
+        }
+    }
+
+    /// The runs of keys in which the corners `vertices` (of the mesh whose first
+    /// global vertex is `base`, linearized) all move linearly, each with the raster
+    /// box of the corners at its two ends (which bounds them all run long), into
+    /// `runs` as (first key, last key, box): the runs the buckets build.
+    fn run_boxes(&self, base: usize, vertices: [u32; 3], runs: &mut Vec<(u32, u32, (Vec2, Vec2))>) {
+        runs.clear();
+        let knots = vertices.map(|v| {
+            let g = base + v as usize;
+            &self.knots[self.knot_start[g] as usize..self.knot_start[g + 1] as usize]
+        });
+        let mut cursor = [0usize; 3];
+        let at = |cursor: &[usize; 3], k: u32| {
+            let mut b = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
+            for (knots, &i) in knots.iter().zip(cursor) {
+                if let Some(a) = knots.get(i) {
+                    let p = (a.position + a.step * k.saturating_sub(a.slice) as f32).truncate();
+                    b = (b.0.min(p), b.1.max(p));
                 }
             }
+            b
+        };
+        let last = self.keys - 1;
+        let mut start = 0u32;
+        while start < last {
+            // The next knot of any corner ends the run.
+            let end = knots
+                .iter()
+                .zip(&cursor)
+                .filter_map(|(knots, &i)| knots.get(i + 1).map(|k| k.slice))
+                .min()
+                .unwrap_or(last)
+                .clamp(start + 1, last);
+            let begin = at(&cursor, start);
+            // Each corner on the piece through `end` (its knot there, when it has one).
+            for (knots, i) in knots.iter().zip(&mut cursor) {
+                while knots.get(*i + 1).is_some_and(|k| k.slice <= end) {
+                    *i += 1;
+                }
+            }
+            let finish = at(&cursor, end);
+            runs.push((start, end, (begin.0.min(finish.0), begin.1.max(finish.1))));
+            start = end;
         }
     }
 
@@ -811,6 +899,21 @@ impl<'s> Prepared<'s> {
 /// Shutter fraction of key `k` of `count` evenly spaced keys (0 and 1 included;
 /// the one key of a static frame is at 0, which is the frame time then).
 #[must_use]
+/// The first and last slice (key segment) of the `runs` (first key, last key, box)
+/// whose boxes reach `region`, or `None` when none does. Grown by a twentieth of a
+/// pixel, more than the rounding of the corners that the buckets evaluate.
+fn reaching(runs: &[(u32, u32, (Vec2, Vec2))], region: streak_raster::Rect) -> Option<[u16; 2]> {
+    let pad = Vec2::splat(0.05);
+    let reaches = |&&(_, _, (lo, hi)): &&(u32, u32, (Vec2, Vec2))| {
+        let (lo, hi) = (lo - pad, hi + pad);
+        !(hi.x < region.x0 as f32 || hi.y < region.y0 as f32 || lo.x >= region.x1 as f32 || lo.y >= region.y1 as f32)
+    };
+    let first = runs.iter().find(reaches)?;
+    let last = runs.iter().rev().find(reaches).unwrap_or(first);
+    let slice = |k: u32| k.min(u32::from(u16::MAX)) as u16;
+    Some([slice(first.0), slice(last.1.saturating_sub(1).max(first.0))])
+}
+
 pub(crate) fn key_time(k: u32, count: u32) -> f32 {
     if count < 2 { 0.0 } else { k as f32 / (count - 1) as f32 }
 }
