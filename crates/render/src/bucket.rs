@@ -66,12 +66,17 @@ pub(crate) fn render_buckets(
     // The buckets of the window (all of them without a part): a part is whole bucket
     // rows, so each bucket is either in it or not.
     let grid = &prepared.grid;
-    let buckets: Vec<usize> =
+    let mut buckets: Vec<usize> =
         (0..grid.len()).filter(|&i| window.contains(grid.bucket(i).rect.x0, grid.bucket(i).rect.y0)).collect();
+    // The busiest first (by binned triangles), handed out one at a time: the last to
+    // finish are light ones, so no thread idles long at the end. The image does not
+    // depend on the order.
+    buckets.sort_by_key(|&i| std::cmp::Reverse(prepared.bins[i].len()));
     let total = buckets.len();
     let done = AtomicUsize::new(0);
     let stats: Vec<BucketStats> = buckets
         .into_par_iter()
+        .with_max_len(1)
         .map_init(
             || Scratch {
                 samples: SampleSet::default(),
@@ -312,19 +317,19 @@ fn render_bucket(
     stats
 }
 
-/// One instance of a triangle handed to the rasterizer.
+/// One instance of a triangle handed to the rasterizer (moving ones by reference:
+/// they are large, and built just before).
 #[derive(Debug, Clone, Copy)]
-#[expect(clippy::large_enum_variant, reason = "built on the stack and handed over by reference, never stored")]
-pub(crate) enum Instance {
+pub(crate) enum Instance<'a> {
     /// A triangle that does not move during the shutter: one setup tested against
     /// the samples of every slice.
     Still(TriangleSetup),
     /// A triangle whose corners move linearly over a run of slices, tested against
     /// the samples of that time interval at each sample's own time.
-    Moving(MovingTriangle),
+    Moving(&'a MovingTriangle),
     /// Two triangles sharing an edge (the two of a ribbon piece) over the same run,
     /// rasterized together; the second is the candidate with the given local index.
-    Pair([MovingTriangle; 2], u32),
+    Pair([&'a MovingTriangle; 2], u32),
     /// A piece of a triangle clipped to the camera's depth range, as it is at the
     /// start of slice `k`, with the map of its barycentrics to the whole triangle's.
     Piece(u32, TriangleSetup, Mat3),
@@ -337,7 +342,7 @@ pub(crate) enum Step<'a> {
     /// is already covered nearer: then the instance is skipped.
     Occluded { lo: Vec3, hi: Vec3 },
     /// Rasterize this instance.
-    Raster(&'a Instance),
+    Raster(&'a Instance<'a>),
 }
 
 /// Every slice, for runs not limited by the binning.
@@ -571,7 +576,7 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
                 match self.moving(tri, [a, b, c], t0, t1) {
                     Some(m) => {
                         self.instances += 1;
-                        (self.raster)(local, Step::Raster(&Instance::Moving(m)));
+                        (self.raster)(local, Step::Raster(&Instance::Moving(&m)));
                     }
                     None => self.culled += 1,
                 }
@@ -621,14 +626,14 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
         match (one, other) {
             (Some(m), Some(n)) => {
                 self.instances += 2;
-                (self.raster)(a, Step::Raster(&Instance::Pair([m, n], b)));
+                (self.raster)(a, Step::Raster(&Instance::Pair([&m, &n], b)));
             }
             (one, other) => {
                 for (m, local) in [(one, a), (other, b)] {
                     match m {
                         Some(m) => {
                             self.instances += 1;
-                            (self.raster)(local, Step::Raster(&Instance::Moving(m)));
+                            (self.raster)(local, Step::Raster(&Instance::Moving(&m)));
                         }
                         None => self.culled += 1,
                     }
