@@ -3,7 +3,7 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
 use std::hint::black_box;
-use streak_raster::{LinearVertex, MovingTriangle, Rect, SampleSet, TriangleSetup, Visibility, sampling};
+use streak_raster::{LinearVertex, Moving, MovingTriangle, Rect, SampleSet, TriangleSetup, Visibility, sampling};
 
 /// Thin, short ribbon-like triangles scattered over a 32x32 bucket: about one pixel
 /// wide and a few long, at fixed pseudo-random places.
@@ -105,6 +105,59 @@ fn bench(c: &mut Criterion) {
                 });
             });
         }
+    }
+    group.finish();
+
+    // Ribbon pieces: each hair triangle and the one completing it to a
+    // parallelogram (sharing the edge `b c`), moving 8 px together, rasterized one
+    // triangle at a time and as pairs (`rasterize_moving_group`: the pixels visited
+    // once for both). Throughput in triangles.
+    let mut group = c.benchmark_group("raster_pairs");
+    let pieces: Vec<[MovingTriangle; 2]> = tris
+        .iter()
+        .enumerate()
+        .filter_map(|(i, &[a, b, c])| {
+            let r = |d| sampling::unit(sampling::hash(9, [i as u32, 0], 0, d));
+            let v = Vec3::new(r(0) - 0.5, r(1) - 0.5, 0.0).normalize_or(Vec3::X) * 8.0;
+            let at = |p: Vec3| LinearVertex { position: p - 0.5 * v, velocity: v, time: 0.0 };
+            let d = b + c - a;
+            Some([
+                MovingTriangle::new([at(a), at(b), at(c)], 0.0, 1.0)?,
+                MovingTriangle::new([at(b), at(d), at(c)], 0.0, 1.0)?,
+            ])
+        })
+        .collect();
+    group.throughput(Throughput::Elements(2 * pieces.len() as u64));
+    for spp in [16u32, 64] {
+        let mut samples = SampleSet::default();
+        samples.generate(region, spp, 1, 1);
+        let mut visibility = Visibility::default();
+        let mut tests = vec![0u32; region.area()];
+        group.bench_with_input(BenchmarkId::new("one_by_one", spp), &spp, |b, _| {
+            b.iter(|| {
+                visibility.reset(samples.len());
+                let mut n = 0;
+                for (i, [m, o]) in pieces.iter().enumerate() {
+                    n += samples.rasterize_moving(m, 2 * i as u32, &mut visibility, &mut tests);
+                    n += samples.rasterize_moving(o, 2 * i as u32 + 1, &mut visibility, &mut tests);
+                }
+                n
+            });
+        });
+        group.bench_with_input(BenchmarkId::new("together", spp), &spp, |b, _| {
+            b.iter(|| {
+                visibility.reset(samples.len());
+                let mut n = 0;
+                for (i, [m, o]) in pieces.iter().enumerate() {
+                    let pair = [
+                        Moving { moving: m, triangle: 2 * i as u32, coverage: None },
+                        Moving { moving: o, triangle: 2 * i as u32 + 1, coverage: None },
+                    ];
+                    n += samples.rasterize_moving_group(&pair, &mut visibility, &mut tests);
+                }
+                n
+            });
+        });
     }
     group.finish();
 
