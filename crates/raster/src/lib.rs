@@ -42,7 +42,8 @@ pub use film::{Film, Tile};
 pub use filter::{Filter, FilterKind};
 pub use samples::{Moving, SampleSet, Visibility};
 pub use setup::{
-    Hit, Hull, LANES, LinearVertex, MovingTriangle, SUBPIXEL_BITS, SUBPIXEL_SCALE, TriangleSetup, opaque_at, to_fixed,
+    Hit, Hull, LANES, LinearVertex, MovingTriangle, SUBPIXEL_BITS, SUBPIXEL_SCALE, SweptBox, TriangleSetup, opaque_at,
+    to_fixed,
 };
 
 /// How an aperture is fitted to an image of another aspect ratio: UsdRenderSettings'

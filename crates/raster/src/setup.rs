@@ -280,7 +280,7 @@ impl LinearVertex {
 ///
 /// Bounds: the triangle at time `t` lies inside the convex hull of its corners at
 /// `t0` and `t1` (a point with barycentrics `w` is an affine blend of the two ends'
-/// points with the same `w`), so [`MovingTriangle::min`]/[`MovingTriangle::max`]
+/// points with the same `w`), so [`SweptBox::min`]/[`SweptBox::max`]
 /// bound it over the interval and [`MovingTriangle::row_span`] row by row; its box at
 /// `t` lies inside the lerp of the two ends' boxes, which gives each pixel the time
 /// interval in which the triangle can reach it ([`MovingTriangle::pixel_times`]).
