@@ -762,61 +762,67 @@ impl<'s> Prepared<'s> {
         const CHUNK: usize = 4096;
         let last = self.keys.saturating_sub(1);
         let all = [0, last.saturating_sub(1).min(u32::from(u16::MAX)) as u16];
-        // (bucket, triangle, slices), in triangle order per chunk.
-        let this = &*self;
-        let chunks: Vec<Vec<(u32, u32, [u16; 2])>> = this
-            .triangles
-            .par_chunks(CHUNK)
-            .enumerate()
-            .map(|(ci, chunk)| {
-                let mut out = Vec::new();
-                // The triangle's runs and their boxes (linearized meshes).
-                let mut runs = Vec::new();
-                for (i, tri) in chunk.iter().enumerate() {
-                    let t = (ci * CHUNK + i) as u32;
-                    let base = this.vertex_offset[tri.mesh as usize] as usize;
-                    let mut lo = Vec2::splat(f32::INFINITY);
-                    let mut hi = Vec2::splat(f32::NEG_INFINITY);
-                    let mut clipped = false;
-                    for &v in &tri.vertices {
-                        let (a, b) = vertex_bounds[base + v as usize];
-                        clipped |= a.is_nan();
-                        lo = lo.min(a);
-                        hi = hi.max(b);
-                    }
-                    if clipped {
-                        (lo, hi) = this.clipped_bounds(tri);
-                    }
-                    if !(lo.x <= hi.x && lo.y <= hi.y) {
-                        continue;
-                    }
-                    // Samples lie within half a pixel... the filter reaches `radius` further.
-                    let reach = filter_radius.max(0.5);
-                    let Some((cols, rows)) = this.grid.overlapping(lo - reach, hi + reach) else { continue };
-                    let keyed = this.linear[tri.mesh as usize] && !clipped && last > 0;
-                    if keyed {
-                        this.run_boxes(base, tri.vertices, &mut runs);
-                    }
-                    for r in rows {
-                        for c in cols.clone() {
-                            let index = r * this.grid.columns() + c;
-                            let slices = if keyed {
-                                let region = this.grid.bucket(index as usize).rect.padded(margin, this.grid.image());
-                                let Some(slices) = reaching(&runs, region) else { continue };
-                                slices
-                            } else {
-                                all
-                            };
-                            out.push((index, t, slices));
+        // A batch of chunks in parallel, each chunk's (bucket, triangle, slices) in
+        // triangle order, then handed to the bins in order: the bins are those of
+        // one thread, and no more is in flight than a batch's.
+        const BATCH: usize = 64;
+        let chunks = self.triangles.len().div_ceil(CHUNK);
+        for batch in (0..chunks).step_by(BATCH) {
+            let this = &*self;
+            let done: Vec<Vec<(u32, u32, [u16; 2])>> = (batch..chunks.min(batch + BATCH))
+                .into_par_iter()
+                .map(|ci| {
+                    let chunk = &this.triangles[ci * CHUNK..this.triangles.len().min((ci + 1) * CHUNK)];
+                    let mut out = Vec::new();
+                    // The triangle's runs and their boxes (linearized meshes).
+                    let mut runs = Vec::new();
+                    for (i, tri) in chunk.iter().enumerate() {
+                        let t = (ci * CHUNK + i) as u32;
+                        let base = this.vertex_offset[tri.mesh as usize] as usize;
+                        let mut lo = Vec2::splat(f32::INFINITY);
+                        let mut hi = Vec2::splat(f32::NEG_INFINITY);
+                        let mut clipped = false;
+                        for &v in &tri.vertices {
+                            let (a, b) = vertex_bounds[base + v as usize];
+                            clipped |= a.is_nan();
+                            lo = lo.min(a);
+                            hi = hi.max(b);
+                        }
+                        if clipped {
+                            (lo, hi) = this.clipped_bounds(tri);
+                        }
+                        if !(lo.x <= hi.x && lo.y <= hi.y) {
+                            continue;
+                        }
+                        // Samples lie within half a pixel... the filter reaches `radius` further.
+                        let reach = filter_radius.max(0.5);
+                        let Some((cols, rows)) = this.grid.overlapping(lo - reach, hi + reach) else { continue };
+                        let keyed = this.linear[tri.mesh as usize] && !clipped && last > 0;
+                        if keyed {
+                            this.run_boxes(base, tri.vertices, &mut runs);
+                        }
+                        for r in rows {
+                            for c in cols.clone() {
+                                let index = r * this.grid.columns() + c;
+                                let slices = if keyed {
+                                    let region =
+                                        this.grid.bucket(index as usize).rect.padded(margin, this.grid.image());
+                                    let Some(slices) = reaching(&runs, region) else { continue };
+                                    slices
+                                } else {
+                                    all
+                                };
+                                out.push((index, t, slices));
+                            }
                         }
                     }
-                }
-                out
-            })
-            .collect();
-        for (index, t, slices) in chunks.into_iter().flatten() {
-            self.bins[index as usize].push(t);
-            self.bin_slices[index as usize].push(slices);
+                    out
+                })
+                .collect();
+            for (index, t, slices) in done.into_iter().flatten() {
+                self.bins[index as usize].push(t);
+                self.bin_slices[index as usize].push(slices);
+            }
         }
     }
 
