@@ -358,10 +358,9 @@ type Piece = (u32, u32, Option<LinearVertex>);
 /// clipped to the camera's depth range where it leaves it; culls the instances whose
 /// bounds miss `region` or that are degenerate, and hands the rest to `raster(local
 /// index, instance)`. Two consecutive candidates of one mesh that share an edge (the
-/// two triangles of a ribbon piece or of a triangulated quad) are built over the runs
-/// of their four corners and handed over as one [`Instance::Pair`] where both exist:
-/// the rasterizer then visits their pixels once. Returns (instances, culled), which
-/// count triangle instances.
+/// two triangles of a ribbon piece or of a triangulated quad) are handed over as one
+/// [`Instance::Pair`] over each run both have: the rasterizer then visits their
+/// pixels once. Returns (instances, culled), which count triangle instances.
 pub(crate) fn for_each_instance(
     prepared: &Prepared<'_>,
     candidates: &[u32],
