@@ -534,7 +534,9 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
 
     /// Calls `run(self, start key, end key, current pieces)` for each run of keys in
     /// which every one of `pieces` (a corner's) stays on one linear piece and that
-    /// reaches a slice of `span` (first and last).
+    /// reaches a slice of `span` (first and last). Runs go to `run` as they are
+    /// found: collecting a triangle's runs first cost 6-12% more geometry time on
+    /// `fur_ball_20k`.
     fn runs(&mut self, pieces: &[Vec<Piece>], span: [u16; 2], mut run: impl FnMut(&mut Self, u32, u32, &[Piece])) {
         let mut cursor = [0usize; 4];
         let mut current = [(0, 0, None); 4];
