@@ -503,6 +503,7 @@ impl MovingTriangle {
     /// non-finite, outside the guard band or not in front of the camera at either
     /// end (depth is then positive all the way between them), or `t1 < t0`.
     #[must_use]
+    #[inline]
     pub fn new(corners: [LinearVertex; 3], t0: f32, t1: f32) -> Option<Self> {
         if !(t0.is_finite() && t1.is_finite() && t1 >= t0) {
             return None;

@@ -488,8 +488,14 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
     }
 
     fn moving(&self, tri: Triangle, c: [LinearVertex; 3], t0: f32, t1: f32) -> Option<MovingTriangle> {
-        let m = MovingTriangle::new(c, t0, t1)?;
-        Some((if self.ortho { m.orthographic() } else { m }).with_opacity(corner_opacity(self.prepared, tri)))
+        // Changed in place, not through the by-value builders: the triangle is large,
+        // and each copy showed in `perf` (memmove).
+        let mut m = MovingTriangle::new(c, t0, t1)?;
+        if self.ortho {
+            m = m.orthographic();
+        }
+        m.opacity = corner_opacity(self.prepared, tri);
+        Some(m)
     }
 
     /// The shutter interval of the run from key `start` to key `end` (the last one
@@ -574,10 +580,11 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
                     self.culled += 1;
                     return;
                 }
-                match self.moving(tri, [a, b, c], t0, t1) {
+                let m = self.moving(tri, [a, b, c], t0, t1);
+                match &m {
                     Some(m) => {
                         self.instances += 1;
-                        (self.raster)(local, Step::Raster(&Instance::Moving(&m)));
+                        (self.raster)(local, Step::Raster(&Instance::Moving(m)));
                     }
                     None => self.culled += 1,
                 }
@@ -624,17 +631,19 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
         }
         let one = self.moving(ta, [p, q, r], t0, t1);
         let other = self.moving(tb, [d, e, f], t0, t1);
-        match (one, other) {
+        // By reference throughout: each move of a triangle is a copy of its 400-odd
+        // bytes.
+        match (&one, &other) {
             (Some(m), Some(n)) => {
                 self.instances += 2;
-                (self.raster)(a, Step::Raster(&Instance::Pair([&m, &n], b)));
+                (self.raster)(a, Step::Raster(&Instance::Pair([m, n], b)));
             }
-            (one, other) => {
-                for (m, local) in [(one, a), (other, b)] {
+            _ => {
+                for (m, local) in [(&one, a), (&other, b)] {
                     match m {
                         Some(m) => {
                             self.instances += 1;
-                            (self.raster)(local, Step::Raster(&Instance::Moving(&m)));
+                            (self.raster)(local, Step::Raster(&Instance::Moving(m)));
                         }
                         None => self.culled += 1,
                     }
