@@ -308,22 +308,6 @@ fn sah_split(records: &[Record], centroids: Aabb) -> Option<(f64, usize, usize)>
     best
 }
 
-/// `tree` with the bounds of `prims` (leaves hold `ids[start..start + count]`): the
-/// same topology, its boxes recomputed from the leaves up.
-pub(crate) fn refit(tree: &Binary, ids: &[u32], prims: &[LinearBounds]) -> Binary {
-    match tree {
-        Binary::Leaf { start, count, .. } => {
-            let range = *start as usize..(*start + *count) as usize;
-            let bounds = ids[range].iter().fold(LinearBounds::EMPTY, |b, &id| b.union(prims[id as usize]));
-            Binary::Leaf { bounds, start: *start, count: *count }
-        }
-        Binary::Inner { children, .. } => {
-            let (a, b) = (refit(&children[0], ids, prims), refit(&children[1], ids, prims));
-            Binary::Inner { bounds: a.bounds().union(b.bounds()), children: Box::new([a, b]) }
-        }
-    }
-}
-
 /// Moves the records for which `left` holds to the front; returns how many there are.
 fn partition(records: &mut [Record], left: impl Fn(&Record) -> bool) -> usize {
     // From both ends (Hoare): each record is moved at most once.

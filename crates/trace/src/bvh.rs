@@ -16,22 +16,33 @@ struct Node {
     children: [u32; WIDTH],
 }
 
-/// An eight-wide node of a time segment, laid out as [`Node`]: the children's boxes at the segment's
-/// start, and their change to its end.
-#[derive(Debug, Clone, Copy)]
-struct MotionNode {
-    start: [[Vec4; 6]; 2],
-    delta: [[Vec4; 6]; 2],
-    children: [u32; WIDTH],
+/// The motion tree: one topology for the whole shutter, whose nodes keep their
+/// children's boxes and whose packets keep their triangles at every world key. A ray
+/// in segment `s` lerps keys `s` and `s + 1` (neighbouring segments share their key,
+/// so this holds a box and a vertex once per key, not twice per segment).
+#[derive(Debug)]
+struct KeyedTree {
+    keys: usize,
+    /// Per node, its children (references as in [`Node`]).
+    children: Vec<[u32; WIDTH]>,
+    /// Per node and key (`[node * keys + k]`), the children's boxes laid out as
+    /// [`Node::planes`].
+    planes: Vec<[[Vec4; 6]; 2]>,
+    root: u32,
+    /// As [`Tree::ids`].
+    ids: Vec<u32>,
+    /// Per packet and key (`[packet * keys + k]`), its triangles.
+    packets: Vec<Packet>,
+    depth: u32,
 }
 
-/// A packet of a segment's tree: its four triangles at the segment's start and
-/// their change to its end (`end - start`, so that start + delta * f is exactly
-/// [`MotionTriangles::triangle_at`]'s lerp).
-#[derive(Debug, Clone, Copy)]
-struct MotionPacket {
-    start: Packet,
-    delta: Packet,
+impl KeyedTree {
+    fn bytes(&self) -> usize {
+        self.children.capacity() * size_of::<[u32; WIDTH]>()
+            + self.planes.capacity() * size_of::<[[Vec4; 6]; 2]>()
+            + self.ids.capacity() * size_of::<u32>()
+            + self.packets.capacity() * size_of::<Packet>()
+    }
 }
 
 /// One tree. A leaf is one packet of up to four triangles; lane `i` of packet `p`
@@ -57,8 +68,8 @@ impl<N, L> Tree<N, L> {
 enum Trees {
     /// One key: an ordinary tree with plain boxes and the vertices in leaf order.
     Static(Tree<Node, Packet>),
-    /// Tree `s` serves segment `s`.
-    Motion(Vec<Tree<MotionNode, MotionPacket>>),
+    /// Several keys: one tree with boxes and vertices per key.
+    Motion(KeyedTree),
 }
 
 /// A bounding volume hierarchy over [`MotionTriangles`] for shadow and visibility
@@ -99,10 +110,10 @@ impl Bvh {
                 .collect();
             Trees::Static(static_tree(&geometry, build_tree(&prims, valid)))
         } else {
-            // One topology, built over the middle segment and refitted to every
-            // segment's bounds: a build costs a binned SAH sweep per level, a refit
-            // one pass; triangles that are near at the middle of the shutter stay
-            // near over it, so the refitted boxes stay tight.
+            // One topology, built over the middle segment, with its boxes at every
+            // key: a build costs a binned SAH sweep per level, the boxes one pass
+            // per key; triangles that are near at the middle of the shutter stay
+            // near over it, so the boxes stay tight.
             let segment_prims = |s: usize| -> Vec<LinearBounds> {
                 geometry
                     .triangles()
@@ -112,23 +123,11 @@ impl Bvh {
             };
             let middle = geometry.segment_count() / 2;
             let mut ids = valid;
-            let binary = (!ids.is_empty()).then(|| build::build(&segment_prims(middle), &mut ids, 0, 0));
-            let trees = (0..geometry.segment_count())
-                .into_par_iter()
-                .map(|s| {
-                    let collapsed = match &binary {
-                        None => Collapsed { wide: Vec::new(), root: NONE, depth: 0, ids: Vec::new() },
-                        // Built over these bounds already: a refit would give the same boxes.
-                        Some(binary) if s == middle => collapsed(binary, ids.clone()),
-                        Some(binary) => {
-                            let prims = segment_prims(s);
-                            collapsed(&build::refit(binary, &ids, &prims), ids.clone())
-                        }
-                    };
-                    motion_tree(&geometry, s, collapsed)
-                })
-                .collect();
-            Trees::Motion(trees)
+            let collapsed = match (!ids.is_empty()).then(|| build::build(&segment_prims(middle), &mut ids, 0, 0)) {
+                Some(binary) => collapsed(&binary, ids),
+                None => Collapsed { wide: Vec::new(), root: NONE, depth: 0, ids: Vec::new() },
+            };
+            Trees::Motion(keyed_tree(&geometry, collapsed))
         };
         Self { geometry, trees }
     }
@@ -145,7 +144,7 @@ impl Bvh {
         self.geometry.bytes()
             + match &self.trees {
                 Trees::Static(t) => t.bytes(),
-                Trees::Motion(ts) => ts.iter().map(Tree::bytes).sum(),
+                Trees::Motion(t) => t.bytes(),
             }
     }
 
@@ -155,7 +154,7 @@ impl Bvh {
     pub fn depth(&self) -> usize {
         match &self.trees {
             Trees::Static(t) => t.depth as usize,
-            Trees::Motion(ts) => ts.iter().map(|t| t.depth as usize).max().unwrap_or(0),
+            Trees::Motion(t) => t.depth as usize,
         }
     }
 
@@ -197,25 +196,27 @@ impl Bvh {
             Query { watertight: Watertight::new(ray)?, boxes: BoxRay::new(ray), t_min: ray.t_min, t_max: ray.t_max };
         match &self.trees {
             Trees::Static(t) => {
-                let slot = traverse::<_, _, ANY>(
-                    &t.nodes,
+                let slot = traverse::<_, ANY>(
                     t.root,
-                    |n| (n.planes, n.children),
+                    |n| t.nodes.get(n).map(|n| (n.planes, n.children)),
                     t.leaves.as_slice(),
                     |s, c| t.ids.get(s).is_some_and(|&id| accept(id, c)),
                     &mut q,
                 );
                 slot.and_then(|(s, c)| Some((*t.ids.get(s)?, c)))
             }
-            Trees::Motion(trees) => {
+            Trees::Motion(t) => {
                 let (segment, f) = self.geometry.segment_at(ray.time);
-                let t = trees.get(segment)?;
                 let f4 = Vec4::splat(f);
-                let slot = traverse::<_, _, ANY>(
-                    &t.nodes,
+                let k = t.keys;
+                let slot = traverse::<_, ANY>(
                     t.root,
-                    |n| (lerp(&n.start, &n.delta, f4), n.children),
-                    &Lerped { packets: &t.leaves, f: f4 },
+                    |n| {
+                        let children = t.children.get(n)?;
+                        let (a, b) = (t.planes.get(n * k + segment)?, t.planes.get(n * k + segment + 1)?);
+                        Some((lerp(a, b, f4), *children))
+                    },
+                    &Keyed { packets: &t.packets, keys: k, segment, f: f4 },
                     |s, c| t.ids.get(s).is_some_and(|&id| accept(id, c)),
                     &mut q,
                 );
@@ -302,27 +303,84 @@ fn static_tree(geometry: &MotionTriangles, mut c: Collapsed) -> Tree<Node, Packe
     Tree { nodes, root: c.root, ids: lane_ids(&c.ids, &ranges), leaves, depth: c.depth }
 }
 
-fn motion_tree(geometry: &MotionTriangles, segment: usize, mut c: Collapsed) -> Tree<MotionNode, MotionPacket> {
+/// The motion tree of collapsed topology `c`: every child box recomputed at every key
+/// from the triangles below it (a leaf's from its triangles, a node's from its
+/// children's), and padded by the largest magnitude it reaches over the keys, so that
+/// a box lerped anywhere in a segment holds the lerped triangles.
+fn keyed_tree(geometry: &MotionTriangles, mut c: Collapsed) -> KeyedTree {
     let ranges = packets(&mut c);
-    let nodes = c
-        .wide
-        .iter()
-        .map(|w| {
-            let (start, end) = lay_out(w);
-            let delta = std::array::from_fn(|h| std::array::from_fn(|i| end[h][i] - start[h][i]));
-            MotionNode { start, delta, children: w.children }
+    let keys = geometry.key_count();
+    let (p, v) = (geometry.positions(), geometry.vertex_count());
+    let nodes = c.wide.len();
+    // Per key, per node, per child: its box. Children come after their parent
+    // (depth-first order), so a backward pass finds every child's box first.
+    let boxes: Vec<Vec<[Aabb; WIDTH]>> = (0..keys)
+        .into_par_iter()
+        .map(|k| {
+            let triangle = |id: u32| {
+                let t = geometry.triangles()[id as usize];
+                Aabb::of(&t.map(|i| p[k * v + i as usize]))
+            };
+            let mut boxes = vec![[Aabb::EMPTY; WIDTH]; nodes];
+            for n in (0..nodes).rev() {
+                for (slot, &r) in c.wide[n].children.iter().enumerate() {
+                    boxes[n][slot] = if r == NONE {
+                        Aabb::EMPTY
+                    } else if r & LEAF != 0 {
+                        let (start, count) = ranges[((r & !LEAF) >> 3) as usize];
+                        c.ids[start..start + count].iter().fold(Aabb::EMPTY, |b, &id| b.union(triangle(id)))
+                    } else {
+                        boxes[r as usize].iter().fold(Aabb::EMPTY, |b, &c| b.union(c))
+                    };
+                }
+            }
+            boxes
         })
         .collect();
-    let leaves = ranges
+    let mut planes = Vec::with_capacity(nodes * keys);
+    for n in 0..nodes {
+        let magnitude: [Vec3; WIDTH] = std::array::from_fn(|slot| {
+            let m = boxes.iter().fold(Vec3::ZERO, |m, b| m.max(b[n][slot].lo.abs()).max(b[n][slot].hi.abs()));
+            m * PAD + f32::MIN_POSITIVE
+        });
+        for key_boxes in &boxes {
+            planes.push(lay_out_key(&key_boxes[n], &magnitude, &c.wide[n].children));
+        }
+    }
+    let packets = ranges
         .iter()
-        .map(|&r| {
-            let start = packet(geometry, &c.ids, r, segment);
-            let end = packet(geometry, &c.ids, r, segment + 1);
-            let delta = std::array::from_fn(|v| std::array::from_fn(|a| end[v][a] - start[v][a]));
-            MotionPacket { start, delta }
-        })
+        .flat_map(|&r| (0..keys).map(move |k| (r, k)))
+        .map(|(r, k)| packet(geometry, &c.ids, r, k))
         .collect();
-    Tree { nodes, root: c.root, ids: lane_ids(&c.ids, &ranges), leaves, depth: c.depth }
+    KeyedTree {
+        keys,
+        children: c.wide.iter().map(|w| w.children).collect(),
+        planes,
+        root: c.root,
+        ids: lane_ids(&c.ids, &ranges),
+        packets,
+        depth: c.depth,
+    }
+}
+
+/// A wide node's child `boxes` at one key as planes (laid out as [`Node::planes`]),
+/// padded by `magnitude`; empty slots as in [`lay_out`].
+fn lay_out_key(boxes: &[Aabb; WIDTH], magnitude: &[Vec3; WIDTH], children: &[u32; WIDTH]) -> [[Vec4; 6]; 2] {
+    let mut planes = [[f32::MAX, f32::MAX, f32::MAX, -f32::MAX, -f32::MAX, -f32::MAX]; WIDTH];
+    for (i, (b, m)) in boxes.iter().zip(magnitude).enumerate() {
+        if children[i] == NONE {
+            continue;
+        }
+        // Clamped: a plane must stay finite, or lerping it would give NaN.
+        let limit = Vec3::splat(f32::MAX);
+        let (lo, hi) = ((b.lo - *m).max(-limit), (b.hi + *m).min(limit));
+        for axis in 0..3 {
+            planes[i][axis] = lo[axis];
+            planes[i][axis + 3] = hi[axis];
+        }
+    }
+    // Child `i`'s plane `p` is lane `i % 4` of `planes[i / 4][p]`.
+    std::array::from_fn(|h| std::array::from_fn(|p| Vec4::from_array(std::array::from_fn(|l| planes[4 * h + l][p]))))
 }
 
 /// A wide node's child boxes as start and end planes, padded; empty slots get a
@@ -365,30 +423,36 @@ impl Leaves for [Packet] {
     }
 }
 
-/// A segment's packets lerped to fraction `f` of the segment.
-struct Lerped<'a> {
-    packets: &'a [MotionPacket],
+/// A motion tree's packets at fraction `f` of segment `segment`: lerped between
+/// the segment's two keys.
+struct Keyed<'a> {
+    packets: &'a [Packet],
+    keys: usize,
+    segment: usize,
     f: Vec4,
 }
 
-impl Leaves for Lerped<'_> {
+impl Leaves for Keyed<'_> {
     #[inline(always)]
     fn with<R>(&self, index: usize, f: impl FnOnce(&Packet) -> R) -> Option<R> {
-        let m = self.packets.get(index)?;
-        Some(f(&lerp(&m.start, &m.delta, self.f)))
+        let at = index * self.keys + self.segment;
+        let (a, b) = (self.packets.get(at)?, self.packets.get(at + 1)?);
+        Some(f(&lerp(a, b, self.f)))
     }
 }
 
-/// `start + delta * f`, lane by lane: a node's planes or a packet's vertices at a
-/// fraction of the segment. Plain loops, not nested `array::from_fn`: in the `trace`
-/// bench's build the compiler left those closures as calls in the traversal loop
-/// (30% of a motion query's samples in `perf`).
+/// `a + (b - a) * f`, lane by lane: a node's planes or a packet's vertices at a
+/// fraction of a segment, with the arithmetic of [`MotionTriangles::triangle_at`]'s
+/// lerp (so a packet holds exactly the triangles the shading points lie on). Plain
+/// loops, not nested `array::from_fn`: in the `trace` bench's build the compiler
+/// left those closures as calls in the traversal loop (30% of a motion query's
+/// samples in `perf`).
 #[inline(always)]
-fn lerp<const A: usize, const B: usize>(start: &[[Vec4; B]; A], delta: &[[Vec4; B]; A], f: Vec4) -> [[Vec4; B]; A] {
-    let mut out = *start;
-    for (o, d) in out.iter_mut().zip(delta) {
-        for (o, d) in o.iter_mut().zip(d) {
-            *o += *d * f;
+fn lerp<const A: usize, const B: usize>(a: &[[Vec4; B]; A], b: &[[Vec4; B]; A], f: Vec4) -> [[Vec4; B]; A] {
+    let mut out = *a;
+    for (o, b) in out.iter_mut().zip(b) {
+        for (o, b) in o.iter_mut().zip(b) {
+            *o += (*b - *o) * f;
         }
     }
     out
@@ -447,10 +511,9 @@ impl Stack {
 /// otherwise the nearest. `node(n)` gives a node's planes (at the ray's time) and
 /// children, `triangle(slot)` a leaf slot's vertices at the ray's time.
 #[inline(always)]
-fn traverse<N, L: Leaves + ?Sized, const ANY: bool>(
-    nodes: &[N],
+fn traverse<L: Leaves + ?Sized, const ANY: bool>(
     root: u32,
-    node: impl Fn(&N) -> ([[Vec4; 6]; 2], [u32; WIDTH]),
+    node: impl Fn(usize) -> Option<([[Vec4; 6]; 2], [u32; WIDTH])>,
     leaves: &L,
     accept: impl Fn(usize, &Crossing) -> bool,
     q: &mut Query,
@@ -500,8 +563,7 @@ fn traverse<N, L: Leaves + ?Sized, const ANY: bool>(
                     best = Some((slot, crossing));
                 }
             }
-        } else if let Some(n) = nodes.get(current as usize) {
-            let (planes, children) = node(n);
+        } else if let Some((planes, children)) = node(current as usize) {
             let (low, near_low) = q.boxes.test4(&planes[0]);
             let (high, near_high) = q.boxes.test4(&planes[1]);
             let mask = low | high << 4;
@@ -618,7 +680,7 @@ mod tests {
         let trees = if keys == 1 {
             Trees::Static(static_tree(&geometry, tree(0)))
         } else {
-            Trees::Motion((0..segments).map(|s| motion_tree(&geometry, s, tree(s))).collect())
+            Trees::Motion(keyed_tree(&geometry, tree(segments / 2)))
         };
         Bvh { geometry, trees }
     }

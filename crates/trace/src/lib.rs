@@ -10,9 +10,14 @@
 //! `AABBNodeMB4D` nodes; Wald et al., "Embree: A Kernel Framework for Efficient CPU
 //! Ray Tracing", SIGGRAPH 2014) and of the STBVH (Woop, Áfra, Benthin, "STBVH: A
 //! Spatial-Temporal BVH for Efficient Multi-Segment Motion Blur", HPG 2017), in its
-//! simplest form: **one tree per time segment** `[k / (K - 1), (k + 1) / (K - 1)]`.
-//! Each node stores its children's boxes at the segment's start and end; a ray at
-//! time `t` tests the boxes lerped to `t` and the triangles evaluated at `t`.
+//! simplest form: one topology for the whole shutter whose nodes store their
+//! children's boxes **at every key**, and whose leaves store their triangles at every
+//! key; a ray at time `t` in segment `[k / (K - 1), (k + 1) / (K - 1)]` tests the
+//! boxes of keys `k` and `k + 1` lerped to `t` and the triangles evaluated at `t`.
+//! (Neighbouring segments share their key: a tree per segment, with each segment's
+//! start and change, held every inner key twice; on the `trace` bench's 17 keys the
+//! per-key layout takes 1578 bytes per triangle instead of 2529, and traces motion
+//! rays 10-14% faster.)
 //!
 //! Lerping the two boxes is conservative: a box `[lo, hi]` is given by its six
 //! planes, and each is a min or max over vertices. Within a segment every vertex
@@ -26,14 +31,15 @@
 //!
 //! # Build
 //!
-//! The trees share one topology: a binned surface-area-heuristic build over the
-//! middle segment (16 bins per axis, all three axes binned in one pass over the
-//! centroids of the triangles' start and end boxes; Wald, "On fast Construction of
-//! SAH-based Bounding Volume Hierarchies", 2007) whose cost is the sum of the start
-//! and end boxes' areas, so a split is good over the whole segment; every segment's
-//! tree is that topology refitted to its own boxes (one pass from the leaves up,
-//! where a build is a sweep per level: on the 20k-hair fixture a regular frame's
-//! preparation fell from 3.7 to 2.0 s, its shadow rays' time unchanged). Areas are summed in double precision
+//! The topology is a binned surface-area-heuristic build over the middle segment
+//! (16 bins per axis, all three axes binned in one pass over the centroids of the
+//! triangles' start and end boxes; Wald, "On fast Construction of SAH-based Bounding
+//! Volume Hierarchies", 2007) whose cost is the sum of the start and end boxes'
+//! areas, so a split is good over the whole segment; the boxes at every key are
+//! then computed for that topology (one pass from the leaves up per key, where a
+//! build is a sweep per level: on the 20k-hair fixture, when each segment had its
+//! own tree, reusing one topology cut a regular frame's preparation from 3.7 to 2.0
+//! s, its shadow rays' time unchanged). Areas are summed in double precision
 //! (huge coordinates must not overflow). The build moves each triangle's bounds and
 //! centroid with its id (in SIMD lanes), so every level reads them in order, bins
 //! subsets of more than 1024 triangles along their widest centroid axis only, and
@@ -44,9 +50,8 @@
 //! boxes as two groups of four with SIMD `Vec4` arithmetic: fewer, larger nodes
 //! mean fewer dependent cache misses on the way down, which is what a shadow ray
 //! mostly waits for. A leaf is one *packet* of up to four
-//! triangles, also structure of arrays, tested in one go; a segment's packet
-//! stores the triangles at the segment's start and their change to its end.
-//! Segments build in parallel and, within a tree, so do large subtrees (rayon).
+//! triangles, also structure of arrays, tested in one go, stored at every key.
+//! Keys' boxes are computed in parallel, and so are large subtrees (rayon).
 //! Past a binary depth of 200 the build splits at the object median, so trees
 //! stay shallow enough for any input.
 //!
