@@ -132,29 +132,7 @@ fn render_bucket(
                 return samples.occluded(visibility, [lo.x, lo.y], [hi.x, hi.y], lo.z * (1.0 - 1e-5));
             }
             Step::Raster(instance) => {
-                // Cutouts and textured opacity: a test per hit (none for most meshes).
-                let coverage = prepared.triangle_coverage(candidates[local as usize]);
-                let test = coverage.as_ref().map(|c| move |b: Vec3, cutoff: f32| c.covers(b, cutoff));
-                let test = test.as_ref().map(|f| f as &dyn Fn(Vec3, f32) -> bool);
-                stats.sample_tests += match instance {
-                    Instance::Still(setup) => {
-                        samples.rasterize_mapped_where(setup, None, local, None, test, visibility, tests)
-                    }
-                    Instance::Moving(m) => samples.rasterize_moving_where(m, local, test, visibility, tests),
-                    Instance::Pair([m, n], second) => {
-                        let coverage = prepared.triangle_coverage(candidates[*second as usize]);
-                        let other = coverage.as_ref().map(|c| move |b: Vec3, cutoff: f32| c.covers(b, cutoff));
-                        let other = other.as_ref().map(|f| f as &dyn Fn(Vec3, f32) -> bool);
-                        let group = [
-                            Moving { moving: m, triangle: local, coverage: test },
-                            Moving { moving: n, triangle: *second, coverage: other },
-                        ];
-                        samples.rasterize_moving_group(&group, visibility, tests)
-                    }
-                    Instance::Piece(k, setup, map) => {
-                        samples.rasterize_mapped_where(setup, Some(*k), local, Some(*map), test, visibility, tests)
-                    }
-                };
+                stats.sample_tests += rasterize(prepared, candidates, samples, local, instance, visibility, tests);
             }
         }
         false
@@ -317,6 +295,46 @@ fn render_bucket(
     stats
 }
 
+/// Rasterizes `instance` of candidate `local` (of `candidates`) into `visibility`,
+/// each triangle with its coverage test (cutouts and textured opacity: a test per
+/// hit, none for most meshes). Returns the sample tests made.
+fn rasterize(
+    prepared: &Prepared<'_>,
+    candidates: &[u32],
+    samples: &SampleSet,
+    local: u32,
+    instance: &Instance<'_>,
+    visibility: &mut Visibility,
+    tests: &mut [u32],
+) -> u64 {
+    fn test<'c>(c: &'c crate::coverage::TriangleCoverage<'_>) -> impl Fn(Vec3, f32) -> bool + 'c {
+        move |b, cutoff| c.covers(b, cutoff)
+    }
+    let coverage = |l: u32| candidates.get(l as usize).and_then(|&t| prepared.triangle_coverage(t));
+    let second = match instance {
+        Instance::Pair(_, second) => coverage(*second),
+        _ => None,
+    };
+    let first = coverage(local);
+    let (a, b) = (first.as_ref().map(test), second.as_ref().map(test));
+    let (a, b) =
+        (a.as_ref().map(|f| f as &dyn Fn(Vec3, f32) -> bool), b.as_ref().map(|f| f as &dyn Fn(Vec3, f32) -> bool));
+    match instance {
+        Instance::Still(setup) => samples.rasterize_mapped_where(setup, None, local, None, a, visibility, tests),
+        Instance::Moving(m) => samples.rasterize_moving_where(m, local, a, visibility, tests),
+        Instance::Pair([m, n], second) => {
+            let group = [
+                Moving { moving: m, triangle: local, coverage: a },
+                Moving { moving: n, triangle: *second, coverage: b },
+            ];
+            samples.rasterize_moving_group(&group, visibility, tests)
+        }
+        Instance::Piece(k, setup, map) => {
+            samples.rasterize_mapped_where(setup, Some(*k), local, Some(*map), a, visibility, tests)
+        }
+    }
+}
+
 /// One instance of a triangle handed to the rasterizer (moving ones by reference:
 /// they are large, and built just before).
 #[derive(Debug, Clone, Copy)]
@@ -410,19 +428,14 @@ pub(crate) fn for_each_instance(
     let mut runs_of: [Vec<(u32, u32, [Piece; 3])>; 2] = Default::default();
     for &(_, local, paired) in &order {
         let tri = triangle(local as usize);
-        let mesh = tri.mesh as usize;
         if !paired {
             if !moves(tri) {
                 builder.still(local, tri);
                 continue;
             }
             let span = slices.get(local as usize).copied().unwrap_or(ALL_SLICES);
-            for (i, &v) in tri.vertices.iter().enumerate() {
-                prepared.vertex_pieces(mesh, v, span, &mut pieces[i]);
-            }
-            builder.runs(&pieces[..3], span, |b, start, end, current| {
-                b.run(local, tri, [current[0], current[1], current[2]], start, end);
-            });
+            builder.pieces(tri, span, &mut pieces);
+            builder.runs(&pieces, span, |b, start, end, current| b.run(local, tri, current, start, end));
             continue;
         }
         // Each triangle over its own runs (the runs decide the setup's rounding, so a
@@ -432,13 +445,9 @@ pub(crate) fn for_each_instance(
         let Some(fourth) = second.vertices.iter().position(|v| !tri.vertices.contains(v)) else { continue };
         for ((runs, t), l) in runs_of.iter_mut().zip([tri, second]).zip([local, local + 1]) {
             let span = slices.get(l as usize).copied().unwrap_or(ALL_SLICES);
-            for (i, &v) in t.vertices.iter().enumerate() {
-                prepared.vertex_pieces(mesh, v, span, &mut pieces[i]);
-            }
+            builder.pieces(t, span, &mut pieces);
             runs.clear();
-            builder.runs(&pieces[..3], span, |_, start, end, current| {
-                runs.push((start, end, [current[0], current[1], current[2]]));
-            });
+            builder.runs(&pieces, span, |_, start, end, current| runs.push((start, end, current)));
         }
         let (mut i, mut j) = (0, 0);
         let [first, other] = &runs_of;
@@ -519,13 +528,9 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
         let corners = tri.vertices.map(|v| self.prepared.position(mesh, v, 0));
         let [Some(a), Some(b), Some(c)] = corners else {
             // Partly outside the depth range: clipped per slice, as a moving one.
-            let mut pieces: [Vec<Piece>; 3] = Default::default();
-            for (i, &v) in tri.vertices.iter().enumerate() {
-                self.prepared.vertex_pieces(mesh, v, ALL_SLICES, &mut pieces[i]);
-            }
-            self.runs(&pieces, ALL_SLICES, |b, start, end, current| {
-                b.run(local, tri, [current[0], current[1], current[2]], start, end);
-            });
+            let mut pieces = Default::default();
+            self.pieces(tri, ALL_SLICES, &mut pieces);
+            self.runs(&pieces, ALL_SLICES, |b, start, end, current| b.run(local, tri, current, start, end));
             return;
         };
         let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
@@ -543,28 +548,32 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
     /// reaches a slice of `span` (first and last). Runs go to `run` as they are
     /// found: collecting a triangle's runs first cost 6-12% more geometry time on
     /// `fur_ball_20k`.
-    fn runs(&mut self, pieces: &[Vec<Piece>], span: [u16; 2], mut run: impl FnMut(&mut Self, u32, u32, &[Piece])) {
-        let mut cursor = [0usize; 4];
-        let mut current = [(0, 0, None); 4];
-        let n = pieces.len().min(4);
+    fn runs(&mut self, pieces: &[Vec<Piece>; 3], span: [u16; 2], mut run: impl FnMut(&mut Self, u32, u32, [Piece; 3])) {
+        let mut cursor = [0usize; 3];
         let (first, last) = (u32::from(span[0]), u32::from(span[1]));
         // The run through slice `first` starts where the last of the corners' pieces
         // through it does.
-        let mut start = pieces[..n].iter().filter_map(|p| p.first()).map(|p| p.0).max().unwrap_or(0);
-        while start <= last && start + 1 < self.keys.max(2) && (0..n).all(|i| cursor[i] < pieces[i].len()) {
-            for i in 0..n {
-                current[i] = pieces[i][cursor[i]];
-            }
-            let end = current[..n].iter().map(|p| p.1).min().unwrap_or(start + 1).max(start + 1);
+        let mut start = pieces.iter().filter_map(|p| p.first()).map(|p| p.0).max().unwrap_or(0);
+        while start <= last && start + 1 < self.keys.max(2) {
+            let [Some(a), Some(b), Some(c)] = [0, 1, 2].map(|i| pieces[i].get(cursor[i]).copied()) else { break };
+            let current = [a, b, c];
+            let end = current.iter().map(|p| p.1).min().unwrap_or(start + 1).max(start + 1);
             if end > first {
-                run(self, start, end, &current[..n]);
+                run(self, start, end, current);
             }
-            for i in 0..n {
-                if pieces[i][cursor[i]].1 <= end {
-                    cursor[i] += 1;
+            for (c, p) in cursor.iter_mut().zip(&current) {
+                if p.1 <= end {
+                    *c += 1;
                 }
             }
             start = end;
+        }
+    }
+
+    /// The pieces of `tri`'s corners that reach `span`, into `out`.
+    fn pieces(&self, tri: Triangle, span: [u16; 2], out: &mut [Vec<Piece>; 3]) {
+        for (out, &v) in out.iter_mut().zip(&tri.vertices) {
+            self.prepared.vertex_pieces(tri.mesh as usize, v, span, out);
         }
     }
 
@@ -1083,21 +1092,9 @@ mod tests {
         let mut tests = vec![0u32; region.area()];
         let candidates = &prepared.bins[index];
         let (instances, _) = for_each_instance(prepared, candidates, slices, region, |local, step| {
-            let Step::Raster(instance) = step else { return false };
-            match instance {
-                Instance::Still(s) => samples.rasterize_mapped(s, None, local, None, &mut visibility, &mut tests),
-                Instance::Moving(m) => samples.rasterize_moving(m, local, &mut visibility, &mut tests),
-                Instance::Pair([m, n], second) => {
-                    let group = [
-                        Moving { moving: m, triangle: local, coverage: None },
-                        Moving { moving: n, triangle: *second, coverage: None },
-                    ];
-                    samples.rasterize_moving_group(&group, &mut visibility, &mut tests)
-                }
-                Instance::Piece(k, s, map) => {
-                    samples.rasterize_mapped(s, Some(*k), local, Some(*map), &mut visibility, &mut tests)
-                }
-            };
+            if let Step::Raster(instance) = step {
+                rasterize(prepared, candidates, &samples, local, instance, &mut visibility, &mut tests);
+            }
             false
         });
         (visibility, instances)
@@ -1121,7 +1118,7 @@ mod tests {
         };
         let prepared = Prepared::new(&scene, &options).expect("valid scene");
         let (mut limited, mut skipped) = (0, 0u64);
-        assert!(options.filter.margin() == 2);
+        assert_eq!(options.filter.margin(), 2);
         for index in 0..prepared.grid.len() {
             let slices = &prepared.bin_slices[index];
             let all = vec![ALL_SLICES; slices.len()];
