@@ -388,7 +388,7 @@ pub(crate) fn for_each_instance(
 ) -> (u64, u64) {
     let mut builder = Builder {
         prepared,
-        region: [region.x0 as f32, region.y0 as f32, region.x1 as f32, region.y1 as f32],
+        region,
         ortho: prepared.projection.is_orthographic(),
         keys: prepared.keys(),
         instances: 0,
@@ -476,8 +476,7 @@ pub(crate) fn for_each_instance(
 /// The instancing of one bucket's candidates ([`for_each_instance`]).
 struct Builder<'p, F> {
     prepared: &'p Prepared<'p>,
-    /// The region's pixel bounds (x0, y0, x1, y1).
-    region: [f32; 4],
+    region: Rect,
     /// Orthographic views interpolate depth and barycentrics affinely.
     ortho: bool,
     keys: u32,
@@ -488,8 +487,7 @@ struct Builder<'p, F> {
 
 impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
     fn misses(&self, lo: Vec3, hi: Vec3) -> bool {
-        let [x0, y0, x1, y1] = self.region;
-        hi.x < x0 || hi.y < y0 || lo.x >= x1 || lo.y >= y1
+        crate::prepare::misses(self.region, lo.truncate(), hi.truncate())
     }
 
     fn setup(&self, c: [Vec3; 3], opacity: Option<[f32; 3]>) -> Option<TriangleSetup> {

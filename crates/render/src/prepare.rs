@@ -151,6 +151,19 @@ struct Knot {
     step: Vec3,
 }
 
+impl Knot {
+    /// The position at key `k`, on or after the knot's (before the next knot).
+    #[inline]
+    fn at(&self, k: u32) -> Vec3 {
+        self.position + self.step * k.saturating_sub(self.slice) as f32
+    }
+}
+
+/// Whether the raster box `lo..hi` (pixels) misses every pixel of `region`.
+pub(crate) fn misses(region: streak_raster::Rect, lo: Vec2, hi: Vec2) -> bool {
+    hi.x < region.x0 as f32 || hi.y < region.y0 as f32 || lo.x >= region.x1 as f32 || lo.y >= region.y1 as f32
+}
+
 /// Everything the buckets share.
 #[derive(Debug)]
 pub(crate) struct Prepared<'s> {
@@ -645,7 +658,7 @@ impl<'s> Prepared<'s> {
             }
             a = b;
         }
-        Some(a.position + a.step * (k - a.slice) as f32)
+        Some(a.at(k))
     }
 
     /// Evaluates every vertex at every slice; fits linear paths where the tolerance
@@ -841,7 +854,7 @@ impl<'s> Prepared<'s> {
             let mut b = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
             for (knots, &i) in knots.iter().zip(cursor) {
                 if let Some(a) = knots.get(i) {
-                    let p = (a.position + a.step * k.saturating_sub(a.slice) as f32).truncate();
+                    let p = a.at(k).truncate();
                     b = (b.0.min(p), b.1.max(p));
                 }
             }
@@ -910,10 +923,7 @@ impl<'s> Prepared<'s> {
 /// pixel, more than the rounding of the corners that the buckets evaluate.
 fn reaching(runs: &[(u32, u32, (Vec2, Vec2))], region: streak_raster::Rect) -> Option<[u16; 2]> {
     let pad = Vec2::splat(0.05);
-    let reaches = |&&(_, _, (lo, hi)): &&(u32, u32, (Vec2, Vec2))| {
-        let (lo, hi) = (lo - pad, hi + pad);
-        !(hi.x < region.x0 as f32 || hi.y < region.y0 as f32 || lo.x >= region.x1 as f32 || lo.y >= region.y1 as f32)
-    };
+    let reaches = |&&(_, _, (lo, hi)): &&(u32, u32, (Vec2, Vec2))| !misses(region, lo - pad, hi + pad);
     let first = runs.iter().find(reaches)?;
     let last = runs.iter().rev().find(reaches).unwrap_or(first);
     let slice = |k: u32| k.min(u32::from(u16::MAX)) as u16;
@@ -996,7 +1006,7 @@ mod tests {
         assert_eq!(knots.last().map(|k| k.slice as usize), Some(path.len() - 1));
         for w in knots.windows(2) {
             for k in w[0].slice..=w[1].slice {
-                let q = w[0].position + w[0].step * (k - w[0].slice) as f32;
+                let q = w[0].at(k);
                 let d = q - path[k as usize];
                 assert!(d.truncate().length() <= tolerance + 1e-4, "slice {k} off by {d}");
             }
