@@ -298,7 +298,14 @@ fn packet(geometry: &MotionTriangles, ids: &[u32], (start, count): (usize, usize
 
 fn static_tree(geometry: &MotionTriangles, mut c: Collapsed) -> Tree<Node, Packet> {
     let ranges = packets(&mut c);
-    let nodes = c.wide.iter().map(|w| Node { planes: lay_out(w).0, children: w.children }).collect();
+    let nodes = c
+        .wide
+        .iter()
+        .map(|w| {
+            let boxes = w.bounds.map(|b| b.map_or(Aabb::EMPTY, |b| b.start));
+            Node { planes: lay_out(&boxes, &boxes.map(padding), &w.children), children: w.children }
+        })
+        .collect();
     let leaves = ranges.iter().map(|&r| packet(geometry, &c.ids, r, 0)).collect();
     Tree { nodes, root: c.root, ids: lane_ids(&c.ids, &ranges), leaves, depth: c.depth }
 }
@@ -339,12 +346,11 @@ fn keyed_tree(geometry: &MotionTriangles, mut c: Collapsed) -> KeyedTree {
         .collect();
     let mut planes = Vec::with_capacity(nodes * keys);
     for n in 0..nodes {
-        let magnitude: [Vec3; WIDTH] = std::array::from_fn(|slot| {
-            let m = boxes.iter().fold(Vec3::ZERO, |m, b| m.max(b[n][slot].lo.abs()).max(b[n][slot].hi.abs()));
-            m * PAD + f32::MIN_POSITIVE
-        });
+        // Over every key: a segment's lerp rounds by the larger of its two ends.
+        let magnitude: [Vec3; WIDTH] =
+            std::array::from_fn(|slot| boxes.iter().map(|b| padding(b[n][slot])).fold(Vec3::ZERO, Vec3::max));
         for key_boxes in &boxes {
-            planes.push(lay_out_key(&key_boxes[n], &magnitude, &c.wide[n].children));
+            planes.push(lay_out(&key_boxes[n], &magnitude, &c.wide[n].children));
         }
     }
     let packets = ranges
@@ -363,9 +369,15 @@ fn keyed_tree(geometry: &MotionTriangles, mut c: Collapsed) -> KeyedTree {
     }
 }
 
+/// The padding of box `b`: [`PAD`] of its largest coordinate per axis.
+fn padding(b: Aabb) -> Vec3 {
+    b.lo.abs().max(b.hi.abs()) * PAD + f32::MIN_POSITIVE
+}
+
 /// A wide node's child `boxes` at one key as planes (laid out as [`Node::planes`]),
-/// padded by `magnitude`; empty slots as in [`lay_out`].
-fn lay_out_key(boxes: &[Aabb; WIDTH], magnitude: &[Vec3; WIDTH], children: &[u32; WIDTH]) -> [[Vec4; 6]; 2] {
+/// padded by `magnitude`; empty slots (`children` [`NONE`]) get a box no ray enters
+/// (`lo = MAX`, `hi = -MAX`: finite, so lerping it stays put).
+fn lay_out(boxes: &[Aabb; WIDTH], magnitude: &[Vec3; WIDTH], children: &[u32; WIDTH]) -> [[Vec4; 6]; 2] {
     let mut planes = [[f32::MAX, f32::MAX, f32::MAX, -f32::MAX, -f32::MAX, -f32::MAX]; WIDTH];
     for (i, (b, m)) in boxes.iter().zip(magnitude).enumerate() {
         if children[i] == NONE {
@@ -381,33 +393,6 @@ fn lay_out_key(boxes: &[Aabb; WIDTH], magnitude: &[Vec3; WIDTH], children: &[u32
     }
     // Child `i`'s plane `p` is lane `i % 4` of `planes[i / 4][p]`.
     std::array::from_fn(|h| std::array::from_fn(|p| Vec4::from_array(std::array::from_fn(|l| planes[4 * h + l][p]))))
-}
-
-/// A wide node's child boxes as start and end planes, padded; empty slots get a
-/// box no ray enters (`lo = MAX`, `hi = -MAX`: finite, so lerping it stays put).
-fn lay_out(w: &Wide) -> ([[Vec4; 6]; 2], [[Vec4; 6]; 2]) {
-    let empty = [f32::MAX, f32::MAX, f32::MAX, -f32::MAX, -f32::MAX, -f32::MAX];
-    let mut start = [empty; WIDTH];
-    let mut end = start;
-    for (i, b) in w.bounds.iter().enumerate() {
-        let Some(b) = b else { continue };
-        let magnitude =
-            b.start.lo.abs().max(b.start.hi.abs()).max(b.end.lo.abs()).max(b.end.hi.abs()) * PAD + f32::MIN_POSITIVE;
-        for (planes, aabb) in [(&mut start, b.start), (&mut end, b.end)] {
-            // Clamped: a plane must stay finite, or lerping it would give NaN.
-            let limit = Vec3::splat(f32::MAX);
-            let (lo, hi) = ((aabb.lo - magnitude).max(-limit), (aabb.hi + magnitude).min(limit));
-            for axis in 0..3 {
-                planes[i][axis] = lo[axis];
-                planes[i][axis + 3] = hi[axis];
-            }
-        }
-    }
-    // Child `i`'s plane `p` is lane `i % 4` of `planes[i / 4][p]`.
-    let soa = |boxes: [[f32; 6]; WIDTH]| {
-        std::array::from_fn(|h| std::array::from_fn(|p| Vec4::from_array(std::array::from_fn(|l| boxes[4 * h + l][p]))))
-    };
-    (soa(start), soa(end))
 }
 
 /// Leaf packets at the ray's time.
