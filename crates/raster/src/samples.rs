@@ -460,7 +460,10 @@ impl SampleSet {
                         }
                         let block = start;
                         start += n;
-                        for m in group.iter().filter(|_| within != 0) {
+                        if within == 0 {
+                            continue;
+                        }
+                        for m in group {
                             // Current depths: an earlier member may have won some.
                             let mut active = within;
                             for l in 0..n {
