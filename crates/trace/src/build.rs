@@ -167,6 +167,13 @@ fn build_records(records: &mut [Record], start: u32, depth: u32) -> Binary {
     if n <= 1 {
         return leaf();
     }
+    if n <= SWEEP_UP_TO && depth < SAH_DEPTH {
+        let (cost, mid) = sweep_split(records);
+        if n <= MAX_LEAF && n as f64 <= TRAVERSAL_COST + cost / bounds.area().max(f64::MIN_POSITIVE) {
+            return leaf();
+        }
+        return split_at(records, mid, bounds, start, depth);
+    }
     let split = if depth < SAH_DEPTH { sah_split(records, centroids) } else { None };
     let mid = match split {
         Some((cost, axis, bin)) => {
@@ -188,6 +195,13 @@ fn build_records(records: &mut [Record], start: u32, depth: u32) -> Binary {
             mid
         }
     };
+    split_at(records, mid, bounds, start, depth)
+}
+
+/// The inner node of `records` split at `mid`, its halves built (in parallel when
+/// large).
+fn split_at(records: &mut [Record], mid: usize, bounds: LinearBounds, start: u32, depth: u32) -> Binary {
+    let n = records.len();
     let (left, right) = records.split_at_mut(mid);
     let right_start = start + mid as u32;
     let children = if n >= PARALLEL {
@@ -306,6 +320,44 @@ fn sah_split(records: &[Record], centroids: Aabb) -> Option<(f64, usize, usize)>
         }
     }
     best
+}
+
+/// Subsets at most this large are split by sorting them along each axis and
+/// sweeping every split between neighbours (exact SAH over object splits), not
+/// binned: for a handful of triangles the bins' fixed cost (48 boxes to clear, merge
+/// and sweep per node) was most of the build.
+const SWEEP_UP_TO: usize = 16;
+
+/// The cheapest split of 2 to [`SWEEP_UP_TO`] records between neighbours along an
+/// axis: (SAH cost, size of the left side), with `records` left sorted along that
+/// axis (centroids, ties by id, so the order does not depend on the input's).
+fn sweep_split(records: &mut [Record]) -> (f64, usize) {
+    let n = records.len();
+    debug_assert!((2..=SWEEP_UP_TO).contains(&n));
+    let order =
+        |axis: usize| move |a: &Record, b: &Record| a.centroid[axis].total_cmp(&b.centroid[axis]).then(a.id.cmp(&b.id));
+    let mut best = (f64::INFINITY, 0, n / 2);
+    let mut right_cost = [0.0f64; SWEEP_UP_TO];
+    for axis in 0..3 {
+        records.sort_unstable_by(order(axis));
+        let mut acc = Bounds::EMPTY;
+        for i in (1..n).rev() {
+            acc = acc.union(records[i].bounds);
+            right_cost[i] = LinearBounds::from(acc).area() * (n - i) as f64;
+        }
+        let mut acc = Bounds::EMPTY;
+        for i in 1..n {
+            acc = acc.union(records[i - 1].bounds);
+            let cost = LinearBounds::from(acc).area() * i as f64 + right_cost[i];
+            if cost < best.0 {
+                best = (cost, axis, i);
+            }
+        }
+    }
+    if best.1 != 2 {
+        records.sort_unstable_by(order(best.1));
+    }
+    (best.0, best.2)
 }
 
 /// Moves the records for which `left` holds to the front; returns how many there are.

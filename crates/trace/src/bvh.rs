@@ -296,17 +296,28 @@ fn packet(geometry: &MotionTriangles, ids: &[u32], (start, count): (usize, usize
     out
 }
 
+/// The box of the first `count` triangles of packet `p`.
+fn packet_box(p: &Packet, count: usize) -> Aabb {
+    let mut b = Aabb::EMPTY;
+    for [x, y, z] in p.map(|c| c.map(|v| v.to_array())) {
+        for ((x, y), z) in x.into_iter().zip(y).zip(z).take(count) {
+            b = b.grow(Vec3::new(x, y, z));
+        }
+    }
+    b
+}
+
 fn static_tree(geometry: &MotionTriangles, mut c: Collapsed) -> Tree<Node, Packet> {
     let ranges = packets(&mut c);
     let nodes = c
         .wide
-        .iter()
+        .par_iter()
         .map(|w| {
             let boxes = w.bounds.map(|b| b.map_or(Aabb::EMPTY, |b| b.start));
             Node { planes: lay_out(&boxes, &boxes.map(padding), &w.children), children: w.children }
         })
         .collect();
-    let leaves = ranges.iter().map(|&r| packet(geometry, &c.ids, r, 0)).collect();
+    let leaves = ranges.par_iter().map(|&r| packet(geometry, &c.ids, r, 0)).collect();
     Tree { nodes, root: c.root, ids: lane_ids(&c.ids, &ranges), leaves, depth: c.depth }
 }
 
@@ -317,25 +328,30 @@ fn static_tree(geometry: &MotionTriangles, mut c: Collapsed) -> Tree<Node, Packe
 fn keyed_tree(geometry: &MotionTriangles, mut c: Collapsed) -> KeyedTree {
     let ranges = packets(&mut c);
     let keys = geometry.key_count();
-    let (p, v) = (geometry.positions(), geometry.vertex_count());
     let nodes = c.wide.len();
+    // The packets at every key, in parallel (gathering their vertices from all over
+    // the positions was most of this function's time); each leaf's box comes from
+    // its packet.
+    let (packets, packet_boxes): (Vec<Packet>, Vec<Aabb>) = (0..ranges.len() * keys)
+        .into_par_iter()
+        .map(|i| {
+            let (range, k) = (ranges[i / keys], i % keys);
+            let p = packet(geometry, &c.ids, range, k);
+            (p, packet_box(&p, range.1))
+        })
+        .unzip();
     // Per key, per node, per child: its box. Children come after their parent
     // (depth-first order), so a backward pass finds every child's box first.
     let boxes: Vec<Vec<[Aabb; WIDTH]>> = (0..keys)
         .into_par_iter()
         .map(|k| {
-            let triangle = |id: u32| {
-                let t = geometry.triangles()[id as usize];
-                Aabb::of(&t.map(|i| p[k * v + i as usize]))
-            };
             let mut boxes = vec![[Aabb::EMPTY; WIDTH]; nodes];
             for n in (0..nodes).rev() {
                 for (slot, &r) in c.wide[n].children.iter().enumerate() {
                     boxes[n][slot] = if r == NONE {
                         Aabb::EMPTY
                     } else if r & LEAF != 0 {
-                        let (start, count) = ranges[((r & !LEAF) >> 3) as usize];
-                        c.ids[start..start + count].iter().fold(Aabb::EMPTY, |b, &id| b.union(triangle(id)))
+                        packet_boxes[((r & !LEAF) >> 3) as usize * keys + k]
                     } else {
                         boxes[r as usize].iter().fold(Aabb::EMPTY, |b, &c| b.union(c))
                     };
@@ -344,19 +360,15 @@ fn keyed_tree(geometry: &MotionTriangles, mut c: Collapsed) -> KeyedTree {
             boxes
         })
         .collect();
-    let mut planes = Vec::with_capacity(nodes * keys);
-    for n in 0..nodes {
-        // Over every key: a segment's lerp rounds by the larger of its two ends.
-        let magnitude: [Vec3; WIDTH] =
-            std::array::from_fn(|slot| boxes.iter().map(|b| padding(b[n][slot])).fold(Vec3::ZERO, Vec3::max));
-        for key_boxes in &boxes {
-            planes.push(lay_out(&key_boxes[n], &magnitude, &c.wide[n].children));
-        }
-    }
-    let packets = ranges
-        .iter()
-        .flat_map(|&r| (0..keys).map(move |k| (r, k)))
-        .map(|(r, k)| packet(geometry, &c.ids, r, k))
+    let planes = (0..nodes * keys)
+        .into_par_iter()
+        .map(|i| {
+            let (n, k) = (i / keys, i % keys);
+            // Over every key: a segment's lerp rounds by the larger of its two ends.
+            let magnitude: [Vec3; WIDTH] =
+                std::array::from_fn(|slot| boxes.iter().map(|b| padding(b[n][slot])).fold(Vec3::ZERO, Vec3::max));
+            lay_out(&boxes[k][n], &magnitude, &c.wide[n].children)
+        })
         .collect();
     KeyedTree {
         keys,
