@@ -525,40 +525,42 @@ fn traverse<L: Leaves + ?Sized, const ANY: bool>(
         if current & LEAF != 0 {
             let index = ((current & !LEAF) >> 3) as usize;
             let lanes = (2u32 << (current & 7)) - 1;
-            let crossings = leaves.with(index, |p| {
-                let c = q.watertight.test4(p, lanes, q.t_min, q.t_max);
-                let mut found = [None; 4];
-                let mut mask = c.mask;
-                while mask != 0 {
-                    let lane = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
-                    found[lane] = Some(c.lane(lane));
+            // Lanes in order, each decided where it is found (copying the packet's
+            // crossings out as an array of options was a tenth of a motion query's
+            // samples in `perf`, stores waiting on stores).
+            let (t_min, t_max) = (q.t_min, q.t_max);
+            let found = leaves.with(index, |p| {
+                let c = q.watertight.test4(p, lanes, t_min, t_max);
+                // Lanes on an edge in single precision (`exact`): the scalar test
+                // decides them in double precision.
+                let mut todo = c.mask | c.exact;
+                while todo != 0 {
+                    let lane = todo.trailing_zeros() as usize;
+                    todo &= todo - 1;
+                    let crossing = if c.exact >> lane & 1 != 0 {
+                        q.watertight.test(packet_triangle(p, lane), t_min, t_max)
+                    } else {
+                        Some(c.lane(lane))
+                    };
+                    let Some(crossing) = crossing else { continue };
+                    let slot = 4 * index + lane;
+                    if !accept(slot, &crossing) {
+                        continue;
+                    }
+                    if ANY {
+                        return Some((slot, crossing));
+                    }
+                    // Lanes were tested against the interval before this packet.
+                    if crossing.t < q.t_max {
+                        q.t_max = crossing.t;
+                        q.boxes.t_max = Vec4::splat(crossing.t);
+                        best = Some((slot, crossing));
+                    }
                 }
-                // Lanes on an edge in single precision: the scalar test decides
-                // them in double precision.
-                let mut exact = c.exact;
-                while exact != 0 {
-                    let lane = exact.trailing_zeros() as usize;
-                    exact &= exact - 1;
-                    found[lane] = q.watertight.test(packet_triangle(p, lane), q.t_min, q.t_max);
-                }
-                found
+                None
             });
-            for (lane, crossing) in crossings.into_iter().flatten().enumerate() {
-                let Some(crossing) = crossing else { continue };
-                let slot = 4 * index + lane;
-                if !accept(slot, &crossing) {
-                    continue;
-                }
-                if ANY {
-                    return Some((slot, crossing));
-                }
-                // Lanes were tested against the interval before this packet.
-                if crossing.t < q.t_max {
-                    q.t_max = crossing.t;
-                    q.boxes.t_max = Vec4::splat(crossing.t);
-                    best = Some((slot, crossing));
-                }
+            if let Some(Some(hit)) = found {
+                return Some(hit);
             }
         } else if let Some((planes, children)) = node(current as usize) {
             let (low, near_low) = q.boxes.test4(&planes[0]);
