@@ -425,7 +425,10 @@ pub(crate) fn for_each_instance(
     }
     order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let mut pieces: [Vec<Piece>; 3] = Default::default();
-    let mut runs_of: [Vec<(u32, u32, [Piece; 3])>; 2] = Default::default();
+    // A pair's pieces, and its runs as positions in them (not copies: copying pieces
+    // about showed in `perf` as stores waiting on stores).
+    let mut pair_pieces: [[Vec<Piece>; 3]; 2] = Default::default();
+    let mut runs_of: [Vec<(u32, u32, [usize; 3])>; 2] = Default::default();
     for &(_, local, paired) in &order {
         let tri = triangle(local as usize);
         if !paired {
@@ -435,7 +438,7 @@ pub(crate) fn for_each_instance(
             }
             let span = slices.get(local as usize).copied().unwrap_or(ALL_SLICES);
             builder.pieces(tri, span, &mut pieces);
-            builder.runs(&pieces, span, |b, start, end, current| b.run(local, tri, current, start, end));
+            builder.runs(&pieces, span, |b, start, end, at| b.run(local, tri, pick(&pieces, at), start, end));
             continue;
         }
         // Each triangle over its own runs (the runs decide the setup's rounding, so a
@@ -443,27 +446,30 @@ pub(crate) fn for_each_instance(
         // bucket), the two together over the runs they share.
         let second = triangle(local as usize + 1);
         let Some(fourth) = second.vertices.iter().position(|v| !tri.vertices.contains(v)) else { continue };
-        for ((runs, t), l) in runs_of.iter_mut().zip([tri, second]).zip([local, local + 1]) {
+        for (((runs, pieces), t), l) in
+            runs_of.iter_mut().zip(&mut pair_pieces).zip([tri, second]).zip([local, local + 1])
+        {
             let span = slices.get(l as usize).copied().unwrap_or(ALL_SLICES);
-            builder.pieces(t, span, &mut pieces);
+            builder.pieces(t, span, pieces);
             runs.clear();
-            builder.runs(&pieces, span, |_, start, end, current| runs.push((start, end, current)));
+            builder.runs(pieces, span, |_, start, end, at| runs.push((start, end, at)));
         }
         let (mut i, mut j) = (0, 0);
         let [first, other] = &runs_of;
+        let [pa, pb] = &pair_pieces;
         while i < first.len() || j < other.len() {
             match (first.get(i), other.get(j)) {
                 (Some(&(s0, e0, c0)), Some(&(s1, e1, c1))) if (s0, e0) == (s1, e1) => {
-                    builder.pair_run([(local, tri, c0), (local + 1, second, c1)], fourth, s0, e0);
+                    builder.pair_run([(local, tri, pick(pa, c0)), (local + 1, second, pick(pb, c1))], fourth, s0, e0);
                     (i, j) = (i + 1, j + 1);
                 }
                 // Otherwise the run that starts first (the first triangle's on a tie).
                 (Some(&(s0, e0, c0)), next) if next.is_none_or(|n| n.0 >= s0) => {
-                    builder.run(local, tri, c0, s0, e0);
+                    builder.run(local, tri, pick(pa, c0), s0, e0);
                     i += 1;
                 }
                 (_, Some(&(s1, e1, c1))) => {
-                    builder.run(local + 1, second, c1, s1, e1);
+                    builder.run(local + 1, second, pick(pb, c1), s1, e1);
                     j += 1;
                 }
                 _ => break,
@@ -471,6 +477,12 @@ pub(crate) fn for_each_instance(
         }
     }
     (builder.instances, builder.culled)
+}
+
+/// The pieces at positions `at` of each corner's `pieces`.
+#[inline]
+fn pick(pieces: &[Vec<Piece>; 3], at: [usize; 3]) -> [&Piece; 3] {
+    [&pieces[0][at[0]], &pieces[1][at[1]], &pieces[2][at[2]]]
 }
 
 /// The instancing of one bucket's candidates ([`for_each_instance`]).
@@ -528,7 +540,7 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
             // Partly outside the depth range: clipped per slice, as a moving one.
             let mut pieces = Default::default();
             self.pieces(tri, ALL_SLICES, &mut pieces);
-            self.runs(&pieces, ALL_SLICES, |b, start, end, current| b.run(local, tri, current, start, end));
+            self.runs(&pieces, ALL_SLICES, |b, start, end, at| b.run(local, tri, pick(&pieces, at), start, end));
             return;
         };
         let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
@@ -541,26 +553,30 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
         }
     }
 
-    /// Calls `run(self, start key, end key, current pieces)` for each run of keys in
-    /// which every one of `pieces` (a corner's) stays on one linear piece and that
-    /// reaches a slice of `span` (first and last). Runs go to `run` as they are
-    /// found: collecting a triangle's runs first cost 6-12% more geometry time on
+    /// Calls `run(self, start key, end key, at)` for each run of keys in which every
+    /// one of `pieces` (a corner's) stays on one linear piece (`pieces[i][at[i]]`)
+    /// and that reaches a slice of `span` (first and last). Runs go to `run` as they
+    /// are found: collecting a triangle's runs first cost 6-12% more geometry time on
     /// `fur_ball_20k`.
-    fn runs(&mut self, pieces: &[Vec<Piece>; 3], span: [u16; 2], mut run: impl FnMut(&mut Self, u32, u32, [Piece; 3])) {
+    fn runs(&mut self, pieces: &[Vec<Piece>; 3], span: [u16; 2], mut run: impl FnMut(&mut Self, u32, u32, [usize; 3])) {
         let mut cursor = [0usize; 3];
         let (first, last) = (u32::from(span[0]), u32::from(span[1]));
         // The run through slice `first` starts where the last of the corners' pieces
         // through it does.
         let mut start = pieces.iter().filter_map(|p| p.first()).map(|p| p.0).max().unwrap_or(0);
         while start <= last && start + 1 < self.keys.max(2) {
-            let [Some(a), Some(b), Some(c)] = [0, 1, 2].map(|i| pieces[i].get(cursor[i]).copied()) else { break };
-            let current = [a, b, c];
-            let end = current.iter().map(|p| p.1).min().unwrap_or(start + 1).max(start + 1);
-            if end > first {
-                run(self, start, end, current);
+            // Each corner's current piece ends at key...
+            let mut ends = [0u32; 3];
+            for ((e, p), &c) in ends.iter_mut().zip(pieces).zip(&cursor) {
+                let Some(piece) = p.get(c) else { return };
+                *e = piece.1;
             }
-            for (c, p) in cursor.iter_mut().zip(&current) {
-                if p.1 <= end {
+            let end = ends.iter().copied().min().unwrap_or(start + 1).max(start + 1);
+            if end > first {
+                run(self, start, end, cursor);
+            }
+            for (c, &e) in cursor.iter_mut().zip(&ends) {
+                if e <= end {
                     *c += 1;
                 }
             }
@@ -577,7 +593,7 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
 
     /// One triangle over the run from key `start` to `end`, its corners on the
     /// pieces `current`.
-    fn run(&mut self, local: u32, tri: Triangle, current: [Piece; 3], start: u32, end: u32) {
+    fn run(&mut self, local: u32, tri: Triangle, current: [&Piece; 3], start: u32, end: u32) {
         let (t0, t1) = self.interval(start, end);
         match current.map(|p| p.2) {
             [Some(a), Some(b), Some(c)] => {
@@ -621,7 +637,7 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
     /// have): culled together by the box of the four corners, and rasterized
     /// together when both exist; each alone where the other does not (degenerate,
     /// or partly outside the depth range).
-    fn pair_run(&mut self, pair: [(u32, Triangle, [Piece; 3]); 2], fourth: usize, start: u32, end: u32) {
+    fn pair_run(&mut self, pair: [(u32, Triangle, [&Piece; 3]); 2], fourth: usize, start: u32, end: u32) {
         let (t0, t1) = self.interval(start, end);
         let [(a, ta, first), (b, tb, second)] = pair;
         let ([Some(p), Some(q), Some(r)], [Some(d), Some(e), Some(f)]) = (first.map(|c| c.2), second.map(|c| c.2))
