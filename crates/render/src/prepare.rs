@@ -27,32 +27,6 @@ pub(crate) struct TexelScale {
     pub mean_area: f32,
 }
 
-/// Hashes an edge's two vertex ids (one `u64`) for [`Prepared::number_edges`]:
-/// a multiply and a shift, where the standard SipHash spent most of an
-/// undersampled frame's preparation on a million-triangle mesh.
-#[derive(Debug, Default)]
-struct EdgeHasher(u64);
-
-impl std::hash::Hasher for EdgeHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(u64::from(b));
-        }
-    }
-
-    fn write_u64(&mut self, x: u64) {
-        // Fibonacci hashing: the multiply mixes every bit upwards, the shift brings the
-        // high bits back down (the table takes its bucket from the low bits and a tag
-        // from the high ones).
-        let h = (self.0 ^ x).wrapping_mul(0x9e37_79b9_7f4a_7c15);
-        self.0 = h ^ (h >> 29);
-    }
-}
-
 /// One mesh at one moment.
 #[derive(Debug, Clone)]
 pub(crate) struct MeshFrame<'s> {
@@ -456,19 +430,43 @@ impl<'s> Prepared<'s> {
     }
 
     /// Numbers the edges of every triangle: an edge shared by two triangles (the
-    /// same two vertices of one mesh) gets one id.
+    /// same two vertices of one mesh) gets one id, in the order of first appearance
+    /// (triangle by triangle, edges `ab`, `bc`, `ca`). Each edge is filed under its
+    /// lower vertex, whose few edges are searched in place, where a hash map of every
+    /// edge took 45 ms on `fur_ball_20k`.
     fn number_edges(&mut self) {
-        let mut ids: std::collections::HashMap<u64, u32, std::hash::BuildHasherDefault<EdgeHasher>> =
-            std::collections::HashMap::with_capacity_and_hasher(self.triangles.len() * 3 / 2, Default::default());
+        let vertices = self.scene.meshes.iter().map(|m| m.points.len()).sum::<usize>();
+        let corners = |t: &Triangle| {
+            let base = self.vertex_offset[t.mesh as usize];
+            let [a, b, c] = t.vertices.map(|v| base + v);
+            [(a, b), (b, c), (c, a)].map(|(p, q)| (p.min(q), p.max(q)))
+        };
+        // Per lower vertex, room for each edge filed under it: (higher vertex, id).
+        let mut start = vec![0u32; vertices + 1];
+        for t in &self.triangles {
+            for (p, _) in corners(t) {
+                start[p as usize + 1] += 1;
+            }
+        }
+        for v in 0..vertices {
+            start[v + 1] += start[v];
+        }
+        let mut filled = start.clone();
+        let mut slots = vec![(0u32, 0u32); start[vertices] as usize];
+        let mut next = 0u32;
         self.edges = self
             .triangles
             .iter()
             .map(|t| {
-                let base = self.vertex_offset[t.mesh as usize];
-                let [a, b, c] = t.vertices.map(|v| base + v);
-                [(a, b), (b, c), (c, a)].map(|(p, q)| {
-                    let next = ids.len() as u32;
-                    *ids.entry(u64::from(p.min(q)) << 32 | u64::from(p.max(q))).or_insert(next)
+                corners(t).map(|(p, q)| {
+                    let (first, end) = (start[p as usize] as usize, filled[p as usize] as usize);
+                    if let Some(&(_, id)) = slots[first..end].iter().find(|(other, _)| *other == q) {
+                        return id;
+                    }
+                    slots[end] = (q, next);
+                    filled[p as usize] += 1;
+                    next += 1;
+                    next - 1
                 })
             })
             .collect();
