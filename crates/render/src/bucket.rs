@@ -173,6 +173,7 @@ fn render_bucket(
     let nodes_before = s.cache.nodes_shaded();
     let mut node_count = options.level.node_count() as u32;
     let rays = RayCounter::default();
+    let mut regular_corners: Option<((u32, usize), Corners, Corners)> = None;
     for p in 0..region.area() {
         for i in s.samples.pixel_samples(p) {
             if !s.visibility.is_hit(i) {
@@ -187,7 +188,16 @@ fn render_bucket(
                     // At the sample's own time: the triangle between the world keys around it.
                     let u = s.samples.time(i);
                     let (a, b, f) = prepared.world_frames_at(tri.mesh as usize, u);
-                    let c = corners(a, tri.vertices).lerp(&corners(b, tri.vertices), f);
+                    // The corners at both keys, kept from the last sample when it saw
+                    // the same triangle in the same segment (most samples of a pixel
+                    // do: they are in time order).
+                    let key = (global, std::ptr::from_ref(a) as usize);
+                    if regular_corners.as_ref().is_some_and(|(k, _, _)| *k != key) {
+                        regular_corners = None;
+                    }
+                    let (_, ca, cb) = regular_corners
+                        .get_or_insert_with(|| (key, corners(a, tri.vertices), corners(b, tri.vertices)));
+                    let c = ca.lerp(cb, f);
                     let eye = a.eye.lerp(b.eye, f);
                     s.shading_per_pixel[p] = s.shading_per_pixel[p].saturating_add(1);
                     stats.shading_samples += 1;
