@@ -71,21 +71,23 @@ impl SampleSet {
         self.spp = spp;
         self.slices = slices;
         let n = region.area() * spp as usize;
-        self.x.clear();
-        self.y.clear();
+        // Sized once; every entry is written below, pixel by pixel.
+        for v in [&mut self.x, &mut self.y] {
+            v.clear();
+            v.resize(n, 0);
+        }
+        for v in [&mut self.time, &mut self.cutoff] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
         self.slice.clear();
-        self.time.clear();
-        self.cutoff.clear();
+        self.slice.resize(n, 0);
         self.slice_start.clear();
         self.in_order.clear();
         self.in_order.reserve(n);
-        self.x.reserve(n);
-        self.y.reserve(n);
-        self.slice.reserve(n);
-        self.time.reserve(n);
-        self.cutoff.reserve(n);
         self.slice_start.reserve(region.area() * (slices as usize + 1));
-        let mut pattern_samples: Vec<([f32; 2], f32)> = Vec::with_capacity(spp as usize);
+        let mut first = 0;
+        let mut pattern_samples: Vec<([f32; 2], f32, u32)> = Vec::with_capacity(spp as usize);
         let mut counts = vec![0u16; slices as usize + 1];
         for py in region.y0..region.y1 {
             for px in region.x0..region.x1 {
@@ -95,22 +97,16 @@ impl SampleSet {
                 // Slice boundaries in the time-sorted order.
                 counts.fill(0);
                 let slice_of = |t: f32| ((t * slices as f32) as u32).min(slices - 1) as usize;
-                for &(_, t) in &pattern_samples {
+                for &(_, t, _) in &pattern_samples {
                     counts[slice_of(t) + 1] += 1;
                 }
                 for k in 0..slices as usize {
                     counts[k + 1] += counts[k];
                 }
                 self.slice_start.extend_from_slice(&counts);
-                let first = self.x.len();
-                self.x.resize(first + spp as usize, 0);
-                self.y.resize(first + spp as usize, 0);
-                self.slice.resize(first + spp as usize, 0);
-                self.time.resize(first + spp as usize, 0.0);
-                self.cutoff.resize(first + spp as usize, 0.0);
-                for (s, &([fx, fy], t)) in pattern_samples.iter().enumerate() {
+                for (s, &([fx, fy], t, j)) in pattern_samples.iter().enumerate() {
                     // Stored at its time stratum: sorted by time, hence by slice.
-                    let j = pattern.stratum(s as u32) as usize;
+                    let j = j as usize;
                     self.in_order.push(j as u16);
                     let i = first + j;
                     // Pixel and sub-pixel offset combined in integers: `px as f32 + fx`
@@ -123,6 +119,7 @@ impl SampleSet {
                     let key = sampling::hash(seed, [px as u32, py as u32], s as u32, sampling::dim::OPACITY);
                     self.cutoff[i] = sampling::unit(key);
                 }
+                first += spp as usize;
             }
         }
     }

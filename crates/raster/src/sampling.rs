@@ -91,7 +91,8 @@ pub fn permute(index: u32, len: u32, key: u32) -> u32 {
             break;
         }
     }
-    (i.wrapping_add(key)) % len
+    // A power-of-two length (16 spp, its 4 x 4 strata) needs no division.
+    if len.is_power_of_two() { i.wrapping_add(key) & (len - 1) } else { i.wrapping_add(key) % len }
 }
 
 /// The sample pattern of one pixel: the per-pixel keys are hashed once, each sample
@@ -148,15 +149,16 @@ impl PixelPattern {
         [x.min(0.999_999), y.min(0.999_999)]
     }
 
-    /// Every sample's position and shutter fraction, in sample order, into `out`
-    /// (the same values as [`Self::position`] and [`Self::time`], with the column
-    /// and row permutations computed once per pixel instead of once per sample).
-    pub fn all(&self, out: &mut Vec<([f32; 2], f32)>) {
+    /// Every sample's position, shutter fraction and time stratum, in sample order,
+    /// into `out` (the same values as [`Self::position`], [`Self::time`] and
+    /// [`Self::stratum`], with the column and row permutations computed once per
+    /// pixel instead of once per sample).
+    pub fn all(&self, out: &mut Vec<([f32; 2], f32, u32)>) {
         let (m, rows) = (self.columns, self.rows);
         let mut column_perm = [0u32; 64];
         let mut row_perm = [0u32; 64];
         if m > 64 || rows > 64 {
-            out.extend((0..self.n).map(|s| (self.position(s), self.time(s))));
+            out.extend((0..self.n).map(|s| (self.position(s), self.time(s), self.stratum(s))));
             return;
         }
         for c in 0..m {
@@ -175,7 +177,7 @@ impl PixelPattern {
             let y = (row as f32 + (column_perm[col as usize] as f32 + jy) * inv_m) * inv_rows;
             let stratum = permute(s, self.n, self.time_key);
             let t = (stratum as f32 + unit(self.stream(s, dim::TIME_JITTER))) * inv_n;
-            out.push(([x.min(0.999_999), y.min(0.999_999)], t.min(0.999_999)));
+            out.push(([x.min(0.999_999), y.min(0.999_999)], t.min(0.999_999), stratum));
         }
     }
 
@@ -284,10 +286,11 @@ mod tests {
             let pattern = PixelPattern::new(5, [8, 2], n);
             let mut all = Vec::new();
             pattern.all(&mut all);
-            for (s, (p, t)) in all.iter().enumerate() {
+            for (s, (p, t, j)) in all.iter().enumerate() {
                 let (q, u) = (pattern.position(s as u32), pattern.time(s as u32));
                 assert!((p[0] - q[0]).abs() < 1e-6 && (p[1] - q[1]).abs() < 1e-6, "n {n} sample {s}");
                 assert!((t - u).abs() < 1e-6);
+                assert_eq!(*j, pattern.stratum(s as u32));
             }
         }
     }
