@@ -527,6 +527,48 @@ impl SampleSet {
         (y0..=y1).all(|py| (x0..=x1).all(|px| visibility.far[self.pixel_index(px, py)] <= near))
     }
 
+    /// [`Self::occluded`] over the samples of time slices `slices` only: whether
+    /// every sample of those slices in the pixels the raster box `lo..hi` touches
+    /// is nearer than `near` already (a pixel whose samples all are, by
+    /// [`Visibility::far`], needs no look at them). A triangle instance there, over
+    /// those slices' times, no nearer than `near`, cannot win a sample. Boxes of
+    /// more than 256 pixels are not checked (false).
+    #[must_use]
+    pub fn occluded_during(
+        &self,
+        visibility: &Visibility,
+        lo: [f32; 2],
+        hi: [f32; 2],
+        near: f32,
+        slices: std::ops::Range<u32>,
+    ) -> bool {
+        let r = self.region;
+        if visibility.far.len() != r.area() || !(lo[0] <= hi[0] && lo[1] <= hi[1]) {
+            return false;
+        }
+        let x0 = (lo[0].floor() as i32).max(r.x0);
+        let y0 = (lo[1].floor() as i32).max(r.y0);
+        let x1 = (hi[0].floor() as i32).min(r.x1 - 1);
+        let y1 = (hi[1].floor() as i32).min(r.y1 - 1);
+        if x1 < x0 || y1 < y0 || (x1 - x0 + 1) * (y1 - y0 + 1) > 256 {
+            return false;
+        }
+        let (first, end) = (slices.start.min(self.slices), slices.end.min(self.slices));
+        (y0..=y1).all(|py| {
+            (x0..=x1).all(|px| {
+                let p = self.pixel_index(px, py);
+                if visibility.far[p] <= near {
+                    return true;
+                }
+                let base = p * (self.slices as usize + 1);
+                let at = p * self.spp as usize;
+                let samples = at + self.slice_start[base + first as usize] as usize
+                    ..at + self.slice_start[base + end as usize] as usize;
+                visibility.depth[samples].iter().all(|&d| d <= near)
+            })
+        })
+    }
+
     /// Filters per-sample `colors` (RGB and coverage in A) into the pixels of `rect`
     /// (which must lie inside the region shrunk by the filter margin, or at the image
     /// border), writing `tile.rgba`.
@@ -634,6 +676,44 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn occlusion_during_slices_looks_only_at_their_samples() {
+        let mut samples = SampleSet::default();
+        let region = Rect { x0: 0, y0: 0, x1: 4, y1: 4 };
+        samples.generate(region, 8, 4, 9);
+        let mut visibility = Visibility::default();
+        visibility.reset(samples.len());
+        visibility.far.resize(region.area(), f32::INFINITY);
+        // Slices 1 and 2 of pixels (1..=2, 1..=2) seen at depth 1, the rest at 3.
+        for p in 0..region.area() {
+            for i in samples.pixel_samples(p) {
+                visibility.depth[i] = 3.0;
+            }
+            for k in 1..3 {
+                for i in samples.slice_samples(p, k) {
+                    visibility.depth[i] = 1.0;
+                }
+            }
+        }
+        let (lo, hi) = ([1.2, 1.5], [2.9, 2.1]);
+        assert!(samples.occluded_during(&visibility, lo, hi, 2.0, 1..3));
+        assert!(samples.occluded_during(&visibility, lo, hi, 2.0, 2..3));
+        // A slice whose samples are farther, or a nearer instance: not occluded.
+        assert!(!samples.occluded_during(&visibility, lo, hi, 2.0, 0..3));
+        assert!(!samples.occluded_during(&visibility, lo, hi, 2.0, 1..4));
+        assert!(!samples.occluded_during(&visibility, lo, hi, 0.5, 1..3));
+        // One farther sample in one pixel of the box is enough.
+        let i = samples.slice_samples(samples.pixel_index(2, 2), 2).start;
+        visibility.depth[i] = 5.0;
+        assert!(!samples.occluded_during(&visibility, lo, hi, 2.0, 1..3));
+        assert!(samples.occluded_during(&visibility, [1.2, 1.5], [1.9, 2.1], 2.0, 1..3));
+        // Every sample nearer (by `far`): occluded whatever the slices.
+        for p in 0..region.area() {
+            visibility.far[p] = 1.5;
+        }
+        assert!(samples.occluded_during(&visibility, lo, hi, 2.0, 0..4));
     }
 
     #[test]

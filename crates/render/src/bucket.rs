@@ -128,8 +128,9 @@ fn render_bucket(
     let slices = &prepared.bin_slices[index];
     let (instances, culled) = for_each_instance(prepared, candidates, slices, region, |local, step| {
         match step {
-            Step::Occluded { lo, hi } => {
-                return samples.occluded(visibility, [lo.x, lo.y], [hi.x, hi.y], lo.z * (1.0 - 1e-5));
+            Step::Occluded { lo, hi, slices } => {
+                let near = lo.z * (1.0 - 1e-5);
+                return samples.occluded_during(visibility, [lo.x, lo.y], [hi.x, hi.y], near, slices[0]..slices[1]);
             }
             Step::Raster(instance) => {
                 stats.sample_tests += rasterize(prepared, candidates, samples, local, instance, visibility, tests);
@@ -367,8 +368,9 @@ pub(crate) enum Instance<'a> {
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum Step<'a> {
     /// Whether everything the raster box `lo..hi` (depth `lo.z` nearest) could reach
-    /// is already covered nearer: then the instance is skipped.
-    Occluded { lo: Vec3, hi: Vec3 },
+    /// during the time slices `slices` (first, end) is already covered nearer: then
+    /// the instance is skipped.
+    Occluded { lo: Vec3, hi: Vec3, slices: [u32; 2] },
     /// Rasterize this instance.
     Raster(&'a Instance<'a>),
 }
@@ -553,9 +555,13 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
     /// Whether the box `lo..hi` is culled: outside the region, or behind what the
     /// bucket already sees there (snapping moves corners by at most half a
     /// fixed-point step: a hundredth of a pixel covers it).
-    fn culls(&mut self, local: u32, lo: Vec3, hi: Vec3) -> bool {
+    fn culls(&mut self, local: u32, lo: Vec3, hi: Vec3, (start, end): (u32, u32)) -> bool {
         let pad = Vec3::new(0.01, 0.01, 0.0);
-        self.misses(lo, hi) || (self.raster)(local, Step::Occluded { lo: lo - pad, hi: hi + pad })
+        // One slice more either side: a sample's slice is its time times the slice
+        // count, rounded, which may put a sample of this run's interval in the slice
+        // beside it.
+        let slices = [start.saturating_sub(1), end + 1];
+        self.misses(lo, hi) || (self.raster)(local, Step::Occluded { lo: lo - pad, hi: hi + pad, slices })
     }
 
     /// A triangle that does not move: one instance for the shutter.
@@ -625,7 +631,7 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
             [Some(a), Some(b), Some(c)] => {
                 let ends = [a.at(t0), b.at(t0), c.at(t0), a.at(t1), b.at(t1), c.at(t1)];
                 let (lo, hi) = bounds(&ends);
-                if self.culls(local, lo, hi) {
+                if self.culls(local, lo, hi, (start, end)) {
                     self.culled += 1;
                     return;
                 }
@@ -674,7 +680,7 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
         };
         let ends = [p, q, r, [d, e, f][fourth.min(2)]].map(|v| [v.at(t0), v.at(t1)]);
         let (lo, hi) = bounds(ends.as_flattened());
-        if self.culls(a, lo, hi) {
+        if self.culls(a, lo, hi, (start, end)) {
             self.culled += 2;
             return;
         }
