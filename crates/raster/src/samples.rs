@@ -504,35 +504,12 @@ impl SampleSet {
         )
     }
 
-    /// Whether every pixel of the region that the raster box `lo..hi` (pixels)
-    /// touches has all its samples nearer than `near` already (by
-    /// [`Visibility::far`]): then a triangle there that comes no nearer than `near`
-    /// cannot win a sample. Boxes of more than 256 pixels are not checked (false).
-    #[must_use]
-    pub fn occluded(&self, visibility: &Visibility, lo: [f32; 2], hi: [f32; 2], near: f32) -> bool {
-        let r = self.region;
-        if visibility.far.len() != r.area() || !(lo[0] <= hi[0] && lo[1] <= hi[1]) {
-            return false;
-        }
-        let x0 = (lo[0].floor() as i32).max(r.x0);
-        let y0 = (lo[1].floor() as i32).max(r.y0);
-        let x1 = (hi[0].floor() as i32).min(r.x1 - 1);
-        let y1 = (hi[1].floor() as i32).min(r.y1 - 1);
-        if x1 < x0 || y1 < y0 {
-            return false;
-        }
-        if (x1 - x0 + 1) * (y1 - y0 + 1) > 256 {
-            return false;
-        }
-        (y0..=y1).all(|py| (x0..=x1).all(|px| visibility.far[self.pixel_index(px, py)] <= near))
-    }
-
-    /// [`Self::occluded`] over the samples of time slices `slices` only: whether
-    /// every sample of those slices in the pixels the raster box `lo..hi` touches
-    /// is nearer than `near` already (a pixel whose samples all are, by
-    /// [`Visibility::far`], needs no look at them). A triangle instance there, over
-    /// those slices' times, no nearer than `near`, cannot win a sample. Boxes of
-    /// more than 256 pixels are not checked (false).
+    /// Whether every sample of the time slices `slices`, in the pixels of the region
+    /// that the raster box `lo..hi` (pixels) touches, is nearer than `near` already
+    /// (a pixel whose samples all are, by [`Visibility::far`], needs no look at
+    /// them): then a triangle instance there, over those slices' times and no nearer
+    /// than `near`, cannot win a sample. Boxes of more than 256 pixels are not
+    /// checked (false).
     #[must_use]
     pub fn occluded_during(
         &self,
