@@ -226,7 +226,7 @@ def SphereLight "Dark"
 
 #[test]
 fn every_usdlux_light_is_read_and_animated_ones_move() {
-    let dir = TempDir::new("lights");
+    let dir = TempDir::new("every-light");
     let path = dir.stage(
         "lights.usda",
         "",
