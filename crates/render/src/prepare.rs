@@ -435,7 +435,7 @@ impl<'s> Prepared<'s> {
     /// lower vertex, whose few edges are searched in place, where a hash map of every
     /// edge took 45 ms on `fur_ball_20k`.
     fn number_edges(&mut self) {
-        let vertices = self.scene.meshes.iter().map(|m| m.points.len()).sum::<usize>();
+        let vertices = self.scene.vertex_count();
         let corners = |t: &Triangle| {
             let base = self.vertex_offset[t.mesh as usize];
             let [a, b, c] = t.vertices.map(|v| base + v);

@@ -45,7 +45,7 @@ impl ShadowBvh {
     /// Geometry the hierarchy cannot hold (more than `streak_trace::MAX_TRIANGLES`).
     pub fn build(prepared: &Prepared<'_>, regular: bool) -> Result<Self, streak_trace::TraceError> {
         let scene = prepared.scene;
-        let vertex_count: usize = scene.meshes.iter().map(|m| m.points.len()).sum();
+        let vertex_count = scene.vertex_count();
         let triangles: Vec<[u32; 3]> = prepared
             .triangles
             .iter()

@@ -426,6 +426,12 @@ impl Scene {
         self.meshes.iter().map(|m| m.triangles.len()).sum()
     }
 
+    /// Points of every mesh, together.
+    #[must_use]
+    pub fn vertex_count(&self) -> usize {
+        self.meshes.iter().map(|m| m.points.len()).sum()
+    }
+
     /// The lights to shade with when `camera` looks at the scene as it does at time
     /// code `time`: [`Scene::lights`] and the headlight, if any.
     #[must_use]

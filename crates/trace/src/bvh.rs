@@ -360,14 +360,17 @@ fn keyed_tree(geometry: &MotionTriangles, mut c: Collapsed) -> KeyedTree {
             boxes
         })
         .collect();
+    // Per node, each child's padding over every key: a segment's lerp rounds by the
+    // larger of its two ends.
+    let magnitudes: Vec<[Vec3; WIDTH]> = (0..nodes)
+        .into_par_iter()
+        .map(|n| std::array::from_fn(|slot| boxes.iter().map(|b| padding(b[n][slot])).fold(Vec3::ZERO, Vec3::max)))
+        .collect();
     let planes = (0..nodes * keys)
         .into_par_iter()
         .map(|i| {
             let (n, k) = (i / keys, i % keys);
-            // Over every key: a segment's lerp rounds by the larger of its two ends.
-            let magnitude: [Vec3; WIDTH] =
-                std::array::from_fn(|slot| boxes.iter().map(|b| padding(b[n][slot])).fold(Vec3::ZERO, Vec3::max));
-            lay_out(&boxes[k][n], &magnitude, &c.wide[n].children)
+            lay_out(&boxes[k][n], &magnitudes[n], &c.wide[n].children)
         })
         .collect();
     KeyedTree {
