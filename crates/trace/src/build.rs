@@ -169,7 +169,7 @@ fn build_records(records: &mut [Record], start: u32, depth: u32) -> Binary {
     }
     if n <= SWEEP_UP_TO && depth < SAH_DEPTH {
         let (cost, mid) = sweep_split(records);
-        if n <= MAX_LEAF && n as f64 <= TRAVERSAL_COST + cost / bounds.area().max(f64::MIN_POSITIVE) {
+        if leaf_is_cheaper(n, cost, bounds) {
             return leaf();
         }
         return split_at(records, mid, bounds, start, depth);
@@ -177,9 +177,7 @@ fn build_records(records: &mut [Record], start: u32, depth: u32) -> Binary {
     let split = if depth < SAH_DEPTH { sah_split(records, centroids) } else { None };
     let mid = match split {
         Some((cost, axis, bin)) => {
-            let leaf_cost = n as f64;
-            let split_cost = TRAVERSAL_COST + cost / bounds.area().max(f64::MIN_POSITIVE);
-            if n <= MAX_LEAF && leaf_cost <= split_cost {
+            if leaf_is_cheaper(n, cost, bounds) {
                 return leaf();
             }
             let (lo, scale) = bin_mapping(centroids, axis);
@@ -196,6 +194,12 @@ fn build_records(records: &mut [Record], start: u32, depth: u32) -> Binary {
         }
     };
     split_at(records, mid, bounds, start, depth)
+}
+
+/// Whether `n` triangles in `bounds` make a cheaper leaf than their best split of
+/// SAH `cost` (areas times counts) does, and fit in one.
+fn leaf_is_cheaper(n: usize, cost: f64, bounds: LinearBounds) -> bool {
+    n <= MAX_LEAF && n as f64 <= TRAVERSAL_COST + cost / bounds.area().max(f64::MIN_POSITIVE)
 }
 
 /// The inner node of `records` split at `mid`, its halves built (in parallel when

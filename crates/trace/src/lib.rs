@@ -34,7 +34,8 @@
 //! The topology is a binned surface-area-heuristic build over the middle segment
 //! (16 bins per axis, all three axes binned in one pass over the centroids of the
 //! triangles' start and end boxes; Wald, "On fast Construction of SAH-based Bounding
-//! Volume Hierarchies", 2007) whose cost is the sum of the start and end boxes'
+//! Volume Hierarchies", 2007; subsets of up to 16 triangles are sorted along each
+//! axis and every split between neighbours is costed instead) whose cost is the sum of the start and end boxes'
 //! areas, so a split is good over the whole segment; the boxes at every key are
 //! then computed for that topology (one pass from the leaves up per key, where a
 //! build is a sweep per level: on the 20k-hair fixture, when each segment had its
