@@ -2,13 +2,43 @@
 
 use crate::setup::{Hull, LANES, MovingTriangle, SUBPIXEL_SCALE, TriangleSetup};
 
-/// A pixel's runs of at least this many strata are tested [`LANES`] at a time.
-const LANES_FROM: usize = 4;
-
 /// The largest sub-pixel offset of a sample inside its pixel.
 const SUBPIXEL_MAX: i32 = (1 << crate::SUBPIXEL_BITS) - 1;
 use crate::{Filter, Rect, Tile, sampling};
 use glam::{Vec3, Vec4};
+
+/// Samples gathered for testing by [`SampleSet::rasterize_moving_group`]: each
+/// sample's index and its pixel's.
+struct Gathered {
+    sample: [u32; Gathered::CAPACITY],
+    pixel: [u32; Gathered::CAPACITY],
+    len: usize,
+}
+
+impl Gathered {
+    /// Samples held before they are tested: a multiple of [`LANES`].
+    const CAPACITY: usize = 8 * LANES;
+
+    /// Writes the sample always, and keeps it (counts it) when `keep`: no branch on
+    /// `keep`.
+    #[inline]
+    fn push(&mut self, sample: u32, pixel: u32, keep: bool) {
+        self.sample[self.len] = sample;
+        self.pixel[self.len] = pixel;
+        self.len += usize::from(keep);
+    }
+
+    #[inline]
+    fn full(&self) -> bool {
+        self.len == Self::CAPACITY
+    }
+}
+
+impl Default for Gathered {
+    fn default() -> Self {
+        Self { sample: [0; Self::CAPACITY], pixel: [0; Self::CAPACITY], len: 0 }
+    }
+}
 
 /// The space-time samples of a pixel region (a bucket plus its filter margin).
 ///
@@ -374,18 +404,12 @@ impl SampleSet {
             Hull::of(&ends[..6 * group.len()], swept.min, swept.max)
         });
         let (dur, one) = (swept.t1 - swept.t0, (1i64 << shift) - 1);
-        // Keeps a hit of `m` on sample `i` if it is nearer and opaque there.
-        let take = |visibility: &mut Visibility, m: &Moving<'_>, i: usize, hit: crate::Hit| {
-            let keep = hit.depth < visibility.depth[i]
-                && crate::opaque_at(m.moving.opacity.as_ref(), hit.barycentrics, self.cutoff[i])
-                && m.coverage.is_none_or(|c| c(hit.barycentrics, self.cutoff[i]));
-            if keep {
-                visibility.depth[i] = hit.depth;
-                visibility.triangle[i] = m.triangle;
-                visibility.barycentrics[i] = hit.barycentrics;
-            }
-            keep
-        };
+        // Samples that may see a member (in the pixel's interval, the instance's, and
+        // not already nearer than all of it) are gathered without branching on their
+        // times, which are random, and tested `LANES` at a time. Each sample is
+        // gathered once and only its own test changes its depth, so the hits are
+        // those of testing them where they are found.
+        let mut gathered = Gathered::default();
         for py in py0..=py1 {
             let row = i64::from(py) << shift;
             // When the box reaches the row, then (per pixel) the pixel: the edge
@@ -416,92 +440,90 @@ impl SampleSet {
                 // The strata of [ta, tb] (sample j has its time in [j / n, (j + 1) / n)).
                 let j0 = ((ta * n) as i32).clamp(0, last);
                 let j1 = ((tb * n) as i32).clamp(0, last);
-                if j1 < j0 {
-                    continue;
-                }
                 let first = p * self.spp as usize;
                 let (ta, tb) = (ta.max(swept.t0), tb.min(swept.t1));
-                let mut hits = false;
-                let mut tested = 0u32;
-                let (mut start, end) = (first + j0 as usize, first + j1 as usize + 1);
-                if end - start < LANES_FROM {
-                    // Short runs one by one: most pixels a thin triangle reaches see it
-                    // at one or two strata.
-                    for i in start..end {
-                        let t = self.time[i];
-                        // Outside the pixel's interval, or the instance's (half-open).
-                        if t < ta || t > tb || t >= swept.t1 {
-                            continue;
-                        }
-                        for m in group {
-                            // Nothing of this triangle is nearer (early depth
-                            // rejection, exact).
-                            if visibility.depth[i] <= m.moving.swept.near {
-                                continue;
-                            }
-                            tested += 1;
-                            if let Some(hit) = m.moving.test(i64::from(self.x[i]), i64::from(self.y[i]), t) {
-                                hits |= take(visibility, m, i, hit);
-                            }
-                        }
-                    }
-                } else {
-                    // Longer runs in blocks of `LANES` samples, tested together.
-                    while start < end {
-                        let n = (end - start).min(LANES);
-                        let (x, y, t) = self.lanes(start, n);
-                        let mut within = 0u32;
-                        for (l, &t) in t.iter().enumerate() {
-                            let ok = (l < n) & (t >= ta) & (t <= tb) & (t < swept.t1);
-                            within |= u32::from(ok) << l;
-                        }
-                        let block = start;
-                        start += n;
-                        if within == 0 {
-                            continue;
-                        }
-                        for m in group {
-                            // Current depths: an earlier member may have won some.
-                            let mut active = within;
-                            for l in 0..n {
-                                active &= !(u32::from(visibility.depth[block + l] <= m.moving.swept.near) << l);
-                            }
-                            if active != 0 {
-                                tested += active.count_ones();
-                                m.moving.test_lanes(&x, &y, &t, active, |l, hit| {
-                                    hits |= take(visibility, m, block + l, hit);
-                                });
-                            }
-                        }
+                for i in first + j0 as usize..first + (j1 + 1).max(j0) as usize {
+                    // Inside the pixel's interval and the instance's (half-open), and
+                    // not already nearer than every member (early depth rejection,
+                    // exact).
+                    let t = self.time[i];
+                    let keep = (t >= ta) & (t <= tb) & (t < swept.t1) & (visibility.depth[i] > swept.near);
+                    gathered.push(i as u32, p as u32, keep);
+                    if gathered.full() {
+                        tests += self.test_gathered(group, &mut gathered, visibility, tests_per_pixel);
                     }
                 }
-                if hits {
-                    let samples = &visibility.depth[first..first + self.spp as usize];
-                    visibility.far[p] = samples.iter().fold(0.0f32, |m, &d| m.max(d));
-                }
-                tests_per_pixel[p] = tests_per_pixel[p].saturating_add(tested);
-                tests += u64::from(tested);
             }
         }
-        tests
+        tests + self.test_gathered(group, &mut gathered, visibility, tests_per_pixel)
     }
 
-    /// Positions and times of the `n <= LANES` samples from `start`, as full lanes
-    /// (lanes past `n` repeat the last sample; they are to be masked off).
-    #[inline]
-    fn lanes(&self, start: usize, n: usize) -> ([i32; LANES], [i32; LANES], [f32; LANES]) {
-        fn full<T: Copy>(v: &[T], start: usize) -> Option<[T; LANES]> {
-            v.get(start..start + LANES)?.try_into().ok()
+    /// Tests the `gathered` samples against each member of `group`, `LANES` at a
+    /// time, in order (each sample against the members in group order), keeping the
+    /// nearest opaque hits; empties `gathered` and returns the tests made.
+    fn test_gathered(
+        &self,
+        group: &[Moving<'_>],
+        gathered: &mut Gathered,
+        visibility: &mut Visibility,
+        tests_per_pixel: &mut [u32],
+    ) -> u64 {
+        let mut tests = 0u64;
+        let len = gathered.len;
+        gathered.len = 0;
+        let mut start = 0;
+        while start < len {
+            let n = (len - start).min(LANES);
+            let at = |l: usize| gathered.sample[start + l.min(n - 1)] as usize;
+            let x: [i32; LANES] = std::array::from_fn(|l| self.x[at(l)]);
+            let y: [i32; LANES] = std::array::from_fn(|l| self.y[at(l)]);
+            let t: [f32; LANES] = std::array::from_fn(|l| self.time[at(l)]);
+            let mut won = 0u32;
+            for m in group {
+                // Current depths: an earlier member may have won some.
+                let mut active = 0u32;
+                for l in 0..n {
+                    active |= u32::from(visibility.depth[at(l)] > m.moving.swept.near) << l;
+                }
+                if active == 0 {
+                    continue;
+                }
+                tests += u64::from(active.count_ones());
+                let mut todo = active;
+                while todo != 0 {
+                    let l = todo.trailing_zeros() as usize;
+                    todo &= todo - 1;
+                    let p = gathered.pixel[start + l] as usize;
+                    tests_per_pixel[p] = tests_per_pixel[p].saturating_add(1);
+                }
+                m.moving.test_lanes(&x, &y, &t, active, |l, hit| {
+                    let i = at(l);
+                    let keep = hit.depth < visibility.depth[i]
+                        && crate::opaque_at(m.moving.opacity.as_ref(), hit.barycentrics, self.cutoff[i])
+                        && m.coverage.is_none_or(|c| c(hit.barycentrics, self.cutoff[i]));
+                    if keep {
+                        visibility.depth[i] = hit.depth;
+                        visibility.triangle[i] = m.triangle;
+                        visibility.barycentrics[i] = hit.barycentrics;
+                        won |= 1 << l;
+                    }
+                });
+            }
+            // The pixels that won a sample: their farthest depth again.
+            let mut last = usize::MAX;
+            while won != 0 {
+                let l = won.trailing_zeros() as usize;
+                won &= won - 1;
+                let p = gathered.pixel[start + l] as usize;
+                if p != last {
+                    last = p;
+                    let samples = &visibility.depth[self.pixel_samples(p)];
+                    visibility.far[p] = samples.iter().fold(0.0f32, |m, &d| m.max(d));
+                }
+            }
+            start += n;
         }
-        if let (Some(x), Some(y), Some(t)) = (full(&self.x, start), full(&self.y, start), full(&self.time, start)) {
-            return (x, y, t);
-        }
-        let at = |l: usize| start + l.min(n - 1);
-        (
-            std::array::from_fn(|l| self.x[at(l)]),
-            std::array::from_fn(|l| self.y[at(l)]),
-            std::array::from_fn(|l| self.time[at(l)]),
-        )
+        tests
     }
 
     /// Whether every sample of the time slices `slices`, in the pixels of the region
