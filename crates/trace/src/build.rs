@@ -103,7 +103,7 @@ pub(crate) fn build(bounds: &[LinearBounds], ids: &mut [u32], start: u32, depth:
     // kept beside the id and moved with it, they are read in order, not gathered
     // from all over the arrays (which, past the caches, was most of the time).
     let mut records: Vec<Record> = ids.iter().map(|&id| Record::new(bounds[id as usize], id)).collect();
-    let tree = build_records(&mut records, start, depth);
+    let tree = build_records(&mut records, start, depth, None);
     for (id, r) in ids.iter_mut().zip(&records) {
         *id = r.id;
     }
@@ -154,13 +154,11 @@ impl From<Bounds> for LinearBounds {
     }
 }
 
-fn build_records(records: &mut [Record], start: u32, depth: u32) -> Binary {
+/// The tree over `records`; `known`: their bounds and centroid bounds when the
+/// parent's bins already hold them (a pass over the records less per level).
+fn build_records(records: &mut [Record], start: u32, depth: u32, known: Option<Extent>) -> Binary {
     let n = records.len();
-    let (mut lanes, mut lo, mut hi) = (Bounds::EMPTY, Vec3A::INFINITY, Vec3A::NEG_INFINITY);
-    for r in records.iter() {
-        lanes = lanes.union(r.bounds);
-        (lo, hi) = (lo.min(r.centroid), hi.max(r.centroid));
-    }
+    let Extent { bounds: lanes, lo, hi } = known.unwrap_or_else(|| Extent::of(records));
     let bounds = LinearBounds::from(lanes);
     let centroids = Aabb { lo: lo.into(), hi: hi.into() };
     let leaf = || Binary::Leaf { bounds, start, count: n as u32 };
@@ -176,12 +174,15 @@ fn build_records(records: &mut [Record], start: u32, depth: u32) -> Binary {
     }
     let split = if depth < SAH_DEPTH { sah_split(records, centroids) } else { None };
     let mid = match split {
-        Some((cost, axis, bin)) => {
+        Some((cost, axis, bin, sides)) => {
             if leaf_is_cheaper(n, cost, bounds) {
                 return leaf();
             }
             let (lo, scale) = bin_mapping(centroids, axis);
-            partition(records, |r| bin_of(r.centroid[axis], lo, scale) <= bin)
+            let mid = partition(records, |r| bin_of(r.centroid[axis], lo, scale) <= bin);
+            // The partition puts exactly the records of bins up to `bin` left: the
+            // bins' sums are the halves' extents.
+            return split_with(records, mid, bounds, start, depth, sides.map(Some));
         }
         None if n <= MAX_LEAF => return leaf(),
         None => {
@@ -205,15 +206,53 @@ fn leaf_is_cheaper(n: usize, cost: f64, bounds: LinearBounds) -> bool {
 /// The inner node of `records` split at `mid`, its halves built (in parallel when
 /// large).
 fn split_at(records: &mut [Record], mid: usize, bounds: LinearBounds, start: u32, depth: u32) -> Binary {
+    split_with(records, mid, bounds, start, depth, [None, None])
+}
+
+/// [`split_at`] with the halves' extents where they are known.
+fn split_with(
+    records: &mut [Record],
+    mid: usize,
+    bounds: LinearBounds,
+    start: u32,
+    depth: u32,
+    [a, b]: [Option<Extent>; 2],
+) -> Binary {
     let n = records.len();
     let (left, right) = records.split_at_mut(mid);
     let right_start = start + mid as u32;
     let children = if n >= PARALLEL {
-        rayon::join(|| build_records(left, start, depth + 1), || build_records(right, right_start, depth + 1))
+        rayon::join(|| build_records(left, start, depth + 1, a), || build_records(right, right_start, depth + 1, b))
     } else {
-        (build_records(left, start, depth + 1), build_records(right, right_start, depth + 1))
+        (build_records(left, start, depth + 1, a), build_records(right, right_start, depth + 1, b))
     };
     Binary::Inner { bounds, children: Box::new([children.0, children.1]) }
+}
+
+/// The bounds of some records and of their centroids.
+#[derive(Debug, Clone, Copy)]
+struct Extent {
+    bounds: Bounds,
+    lo: Vec3A,
+    hi: Vec3A,
+}
+
+impl Extent {
+    const EMPTY: Self = Self { bounds: Bounds::EMPTY, lo: Vec3A::INFINITY, hi: Vec3A::NEG_INFINITY };
+
+    fn of(records: &[Record]) -> Self {
+        records.iter().fold(Self::EMPTY, |e, r| e.add(r))
+    }
+
+    #[inline]
+    fn add(self, r: &Record) -> Self {
+        Self { bounds: self.bounds.union(r.bounds), lo: self.lo.min(r.centroid), hi: self.hi.max(r.centroid) }
+    }
+
+    #[inline]
+    fn union(self, o: Self) -> Self {
+        Self { bounds: self.bounds.union(o.bounds), lo: self.lo.min(o.lo), hi: self.hi.max(o.hi) }
+    }
 }
 
 fn bin_mapping(centroids: Aabb, axis: usize) -> (f32, f32) {
@@ -230,12 +269,13 @@ fn bin_of(c: f32, lo: f32, scale: f32) -> usize {
 /// Bin counts and boxes along the three axes.
 struct Bins {
     counts: [[usize; BINS]; 3],
-    boxes: [[Bounds; BINS]; 3],
+    /// Per bin, its records' bounds and centroid bounds.
+    boxes: [[Extent; BINS]; 3],
 }
 
 impl Bins {
     fn new() -> Self {
-        Self { counts: [[0; BINS]; 3], boxes: [[Bounds::EMPTY; BINS]; 3] }
+        Self { counts: [[0; BINS]; 3], boxes: [[Extent::EMPTY; BINS]; 3] }
     }
 
     fn add(&mut self, records: &[Record], mapping: &[Option<(f32, f32)>; 3]) {
@@ -244,7 +284,7 @@ impl Bins {
                 if let Some((lo, scale)) = *map {
                     let i = bin_of(r.centroid[axis], lo, scale);
                     self.counts[axis][i] += 1;
-                    self.boxes[axis][i] = self.boxes[axis][i].union(r.bounds);
+                    self.boxes[axis][i] = self.boxes[axis][i].add(r);
                 }
             }
         }
@@ -268,8 +308,9 @@ const ONE_AXIS_ABOVE: usize = 1 << 10;
 const PARALLEL_BINNING: usize = 1 << 16;
 
 /// The cheapest binned split over all three axes, binned in one pass: (SAH cost,
-/// axis, last bin of the left side), or `None` when the centroids do not spread.
-fn sah_split(records: &[Record], centroids: Aabb) -> Option<(f64, usize, usize)> {
+/// axis, last bin of the left side, the extents of both sides), or `None` when the
+/// centroids do not spread.
+fn sah_split(records: &[Record], centroids: Aabb) -> Option<(f64, usize, usize, [Extent; 2])> {
     // Large subsets are binned along their widest centroid axis only: a third of
     // the work where the build spends most, for splits about as good.
     let widest = (centroids.hi - centroids.lo).max_position();
@@ -301,7 +342,7 @@ fn sah_split(records: &[Record], centroids: Aabb) -> Option<(f64, usize, usize)>
     let mut best: Option<(f64, usize, usize)> = None;
     for axis in (0..3).filter(|&a| mapping[a].is_some()) {
         let counts = &bins.counts[axis];
-        let boxes = bins.boxes[axis].map(LinearBounds::from);
+        let boxes = bins.boxes[axis].map(|e| LinearBounds::from(e.bounds));
         // Right-to-left sweep: the cost of everything right of each plane.
         let mut right_cost = [0.0f64; BINS];
         let (mut acc, mut count) = (LinearBounds::EMPTY, 0usize);
@@ -323,7 +364,11 @@ fn sah_split(records: &[Record], centroids: Aabb) -> Option<(f64, usize, usize)>
             }
         }
     }
-    best
+    best.map(|(cost, axis, bin)| {
+        let side = |bins: &[Extent]| bins.iter().fold(Extent::EMPTY, |a, &b| a.union(b));
+        let boxes = &bins.boxes[axis];
+        (cost, axis, bin, [side(&boxes[..=bin]), side(&boxes[bin + 1..])])
+    })
 }
 
 /// Subsets at most this large are split by sorting them along each axis and
@@ -436,6 +481,65 @@ pub(crate) fn collapse(root: &Binary, out: &mut Vec<Wide>) -> (u32, u32) {
                 out[index].children[slot] = r;
             }
             (index as u32, depth + 1)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Bounds of moving boxes scattered over a few clusters (so that subsets bin
+    /// along every axis, and some split by the sweep), from a fixed hash.
+    fn scattered(n: u32) -> Vec<LinearBounds> {
+        let unit = |i: u32, d: u32| {
+            let mut x = i.wrapping_mul(0x9e37_79b9) ^ d.wrapping_mul(0x85eb_ca6b);
+            x ^= x >> 15;
+            x = x.wrapping_mul(0x2c1b_3c6d);
+            x ^= x >> 12;
+            (x >> 8) as f32 / (1u32 << 24) as f32
+        };
+        (0..n)
+            .map(|i| {
+                let cluster = Vec3::splat((i % 7) as f32 * 10.0);
+                let p = cluster + Vec3::new(unit(i, 0), unit(i, 1), unit(i, 2)) * 4.0;
+                let size = Vec3::new(unit(i, 3), unit(i, 4), unit(i, 5)) * 0.5;
+                let step = Vec3::new(unit(i, 6), unit(i, 7), unit(i, 8)) - 0.5;
+                let start = Aabb { lo: p, hi: p + size };
+                let end = Aabb { lo: start.lo + step, hi: start.hi + step };
+                LinearBounds { start, end }
+            })
+            .collect()
+    }
+
+    /// Every node's bounds are exactly the union of its triangles' bounds, whether
+    /// they were computed from the records or summed from the parent's bins.
+    #[test]
+    fn every_node_bounds_exactly_its_triangles() {
+        for n in [3, 17, 1000, 3000, 20_000] {
+            let bounds = scattered(n);
+            let mut ids: Vec<u32> = (0..n).collect();
+            let tree = build(&bounds, &mut ids, 0, 0);
+            // Returns the range of `ids` under `node`, after checking it.
+            fn check(node: &Binary, ids: &[u32], bounds: &[LinearBounds]) -> (u32, u32) {
+                let (range, got) = match node {
+                    Binary::Leaf { bounds: b, start, count } => ((*start, start + count), *b),
+                    Binary::Inner { bounds: b, children } => {
+                        let (a, _) = check(&children[0], ids, bounds);
+                        let (_, z) = check(&children[1], ids, bounds);
+                        ((a, z), *b)
+                    }
+                };
+                let want = ids[range.0 as usize..range.1 as usize]
+                    .iter()
+                    .fold(LinearBounds::EMPTY, |acc, &id| acc.union(bounds[id as usize]));
+                assert_eq!(got, want, "node over ids {range:?}");
+                range
+            }
+            assert_eq!(check(&tree, &ids, &bounds), (0, n));
+            let mut sorted = ids.clone();
+            sorted.sort_unstable();
+            assert_eq!(sorted, (0..n).collect::<Vec<_>>(), "every triangle in one leaf");
         }
     }
 }
