@@ -44,6 +44,8 @@ struct Scratch {
     /// last pixel counted for it.
     visible_per_triangle: Vec<u32>,
     last_pixel: Vec<u32>,
+    /// The visible samples in the order they are shaded.
+    order: Vec<u32>,
 }
 
 /// What the frame-wide cache did, when there was one.
@@ -89,6 +91,7 @@ pub(crate) fn render_buckets(
                 memo: std::collections::HashMap::new(),
                 visible_per_triangle: Vec::new(),
                 last_pixel: Vec::new(),
+                order: Vec::new(),
             },
             |scratch, index| {
                 let stats = render_bucket(prepared, options, frame_cache.as_ref(), index, scratch);
@@ -175,11 +178,21 @@ fn render_bucket(
     let mut node_count = options.level.node_count() as u32;
     let rays = RayCounter::default();
     let mut regular_corners: Option<((u32, usize), Corners, Corners)> = None;
-    for p in 0..region.area() {
-        for i in s.samples.pixel_samples(p) {
-            if !s.visibility.is_hit(i) {
-                continue;
-            }
+    // The visible samples in shading order: pixel by pixel, and in regular mode by
+    // world segment first (then pixel by pixel), so that consecutive shadow rays
+    // read the motion tree's boxes at the same two keys.
+    let mut order = std::mem::take(&mut s.order);
+    order.clear();
+    order.extend((0..s.samples.len() as u32).filter(|&i| s.visibility.is_hit(i as usize)));
+    if options.shading == ShadingMode::Regular {
+        let segments = prepared.world_frames.first().map_or(1, |f| f.len().saturating_sub(1).max(1));
+        let segment = |i: u32| ((s.samples.time(i as usize) * segments as f32) as usize).min(segments - 1);
+        order.sort_by_key(|&i| segment(i));
+    }
+    let spp = s.samples.spp() as usize;
+    for &i in &order {
+        let (i, p) = (i as usize, i as usize / spp);
+        {
             let local = s.visibility.triangle[i];
             let global = candidates[local as usize];
             let tri = prepared.triangles[global as usize];
@@ -273,6 +286,7 @@ fn render_bucket(
             s.colors[i] = color.extend(1.0);
         }
     }
+    s.order = order;
     stats.shadow_rays = rays.count.get();
     stats.seconds.rays = rays.seconds.get();
     stats.seconds.shading = clock.elapsed().as_secs_f64();
