@@ -89,9 +89,15 @@ impl NodeKey {
     }
 }
 
-/// A cheap multiplicative hasher for keys that are already unique integers.
+/// A cheap multiplicative hasher for keys that are already unique integers (node
+/// keys).
 #[derive(Debug, Default, Clone, Copy)]
-struct KeyHasher(u64);
+pub struct KeyHasher(u64);
+
+/// A map from node keys ([`NodeKey::get`]) with [`KeyHasher`]: for a caller's own
+/// memo of nodes it has looked up (a bucket's, which asks for a node shared by
+/// neighbouring triangles once per triangle).
+pub type NodeMap<V> = HashMap<u64, V, BuildHasherDefault<KeyHasher>>;
 
 impl Hasher for KeyHasher {
     fn finish(&self) -> u64 {

@@ -58,7 +58,7 @@
 //! ```
 
 mod frame;
-pub use frame::{FrameCache, MAX_ID, NodeKey, POSITION_SCALE};
+pub use frame::{FrameCache, KeyHasher, MAX_ID, NodeKey, NodeMap, POSITION_SCALE};
 
 use core::mem::size_of;
 use core::ops::{Add, Mul};

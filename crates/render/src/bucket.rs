@@ -39,7 +39,9 @@ struct Scratch {
     tile: Tile,
     cache: ShadingCache<Vec3>,
     /// The frame-cache nodes this bucket has looked up lazily.
-    memo: std::collections::HashMap<u64, Vec3>,
+    memo: streak_cache::NodeMap<Vec3>,
+    /// The frame-cache nodes this bucket has gathered for whole triangles.
+    gathered: streak_cache::NodeMap<Vec3>,
     /// Pixels in which each local triangle is visible (with a shading rate), and the
     /// last pixel counted for it.
     visible_per_triangle: Vec<u32>,
@@ -88,7 +90,8 @@ pub(crate) fn render_buckets(
                 shading_per_pixel: Vec::new(),
                 tile: Tile::default(),
                 cache: ShadingCache::new(options.level),
-                memo: std::collections::HashMap::new(),
+                memo: streak_cache::NodeMap::default(),
+                gathered: streak_cache::NodeMap::default(),
                 visible_per_triangle: Vec::new(),
                 last_pixel: Vec::new(),
                 order: Vec::new(),
@@ -153,6 +156,7 @@ fn render_bucket(
     s.shading_per_pixel.resize(region.area(), 0);
     s.cache.begin_bucket(candidates.len());
     s.memo.clear();
+    s.gathered.clear();
     // With a shading rate, the visible samples of each triangle in this bucket: a
     // triangle seen by few of them (a body between hairs) is shaded no finer than
     // they need, so undersampling never shades more nodes than regular shading would.
@@ -257,7 +261,9 @@ fn render_bucket(
                         shaded = true;
                         node_count = level.node_count() as u32;
                         match frame_cache {
-                            Some(cache) => gather_nodes(prepared, cache, level, global, tri, out, &rays),
+                            Some(cache) => {
+                                gather_nodes(prepared, cache, &mut s.gathered, level, global, tri, out, &rays)
+                            }
                             None => {
                                 let c = corners(frame, tri.vertices);
                                 // Per-bucket nodes: hashed from the triangle and the node.
@@ -943,10 +949,15 @@ fn node_at(prepared: &Prepared<'_>, n: u32, global: u32, tri: Triangle, i: u32, 
 }
 
 /// Fills `out` with the colours of every node of triangle `global` at `level` from
-/// the frame cache, shading the nodes no one has shaded yet.
+/// the frame cache, shading the nodes no one has shaded yet. `memo` holds the nodes
+/// this bucket has looked up: a node on a shared vertex or edge is asked for by
+/// each of its triangles, and the frame cache's lock and large table cost more
+/// than the bucket's small one.
+#[expect(clippy::too_many_arguments, reason = "the node's triangle, the caches and the ray counter")]
 fn gather_nodes(
     prepared: &Prepared<'_>,
     cache: &FrameCache<Vec3>,
+    memo: &mut streak_cache::NodeMap<Vec3>,
     level: Level,
     global: u32,
     tri: Triangle,
@@ -955,7 +966,9 @@ fn gather_nodes(
 ) {
     for (index, o) in out.iter_mut().enumerate() {
         let (key, spec) = node(prepared, level, global, tri, index);
-        *o = cache.get_or_shade(key, || shade_node(prepared, key, spec, global, tri, rays));
+        *o = *memo
+            .entry(key.get())
+            .or_insert_with(|| cache.get_or_shade(key, || shade_node(prepared, key, spec, global, tri, rays)));
     }
 }
 
