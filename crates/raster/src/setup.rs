@@ -505,6 +505,22 @@ impl MovingTriangle {
     #[must_use]
     #[inline]
     pub fn new(corners: [LinearVertex; 3], t0: f32, t1: f32) -> Option<Self> {
+        Self::viewed(corners, t0, t1, false, None)
+    }
+
+    /// [`Self::new`], seen through an orthographic projection when `orthographic`
+    /// (see [`Self::orthographic`]) and with corner opacities (see
+    /// [`Self::with_opacity`]): built in place, where the by-value builders copy the
+    /// triangle (its 400-odd bytes showed in `perf` as `memmove`).
+    #[must_use]
+    #[inline]
+    pub fn viewed(
+        corners: [LinearVertex; 3],
+        t0: f32,
+        t1: f32,
+        orthographic: bool,
+        opacity: Option<[f32; 3]>,
+    ) -> Option<Self> {
         if !(t0.is_finite() && t1.is_finite() && t1 >= t0) {
             return None;
         }
@@ -549,9 +565,9 @@ impl MovingTriangle {
                 2.0 + extent * (1.0 / (1 << 20) as f32),
                 (min, max),
             ),
-            affine: false,
+            affine: orthographic,
             ends,
-            opacity: None,
+            opacity,
         })
     }
 

@@ -494,11 +494,17 @@ pub(crate) fn for_each_instance(
         // bucket), the two together over the runs they share.
         let second = triangle(local as usize + 1);
         let Some(fourth) = second.vertices.iter().position(|v| !tri.vertices.contains(v)) else { continue };
-        for (((runs, pieces), t), l) in
-            runs_of.iter_mut().zip(&mut pair_pieces).zip([tri, second]).zip([local, local + 1])
-        {
-            let span = slices.get(l as usize).copied().unwrap_or(ALL_SLICES);
-            builder.pieces(t, span, pieces);
+        let spans = [local, local + 1].map(|l| slices.get(l as usize).copied().unwrap_or(ALL_SLICES));
+        builder.pieces(tri, spans[0], &mut pair_pieces[0]);
+        // The second's two shared corners have the first's pieces when the spans agree.
+        let [first_pieces, second_pieces] = &mut pair_pieces;
+        for (out, v) in second_pieces.iter_mut().zip(second.vertices) {
+            match tri.vertices.iter().position(|&u| u == v).filter(|_| spans[0] == spans[1]) {
+                Some(j) => out.clone_from(&first_pieces[j]),
+                None => prepared.vertex_pieces(second.mesh as usize, v, spans[1], out),
+            }
+        }
+        for ((runs, pieces), span) in runs_of.iter_mut().zip(&pair_pieces).zip(spans) {
             runs.clear();
             builder.runs(pieces, span, |_, start, end, at| runs.push((start, end, at)));
         }
@@ -555,14 +561,7 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
     }
 
     fn moving(&self, tri: Triangle, c: [LinearVertex; 3], t0: f32, t1: f32) -> Option<MovingTriangle> {
-        // Changed in place, not through the by-value builders: the triangle is large,
-        // and each copy showed in `perf` (memmove).
-        let mut m = MovingTriangle::new(c, t0, t1)?;
-        if self.ortho {
-            m = m.orthographic();
-        }
-        m.opacity = corner_opacity(self.prepared, tri);
-        Some(m)
+        MovingTriangle::viewed(c, t0, t1, self.ortho, corner_opacity(self.prepared, tri))
     }
 
     /// The shutter interval of the run from key `start` to key `end` (the last one
