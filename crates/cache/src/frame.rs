@@ -149,7 +149,10 @@ impl<C: Copy> FrameCache<C> {
     fn shard(&self, key: NodeKey) -> &Mutex<Shard<C>> {
         let mut h = KeyHasher::default();
         h.write_u64(key.0);
-        &self.shards[(h.finish() >> 58) as usize % SHARDS]
+        // Middle bits: a shard's map takes its buckets from the low bits and its
+        // tags from the top seven, so a shard chosen by the top bits would give all
+        // its keys nearly the same tag (every probe then compares many keys).
+        &self.shards[(h.finish() >> 32) as usize % SHARDS]
     }
 
     /// The colour of `key`, calling `shade` to compute it if no caller has yet. Each
