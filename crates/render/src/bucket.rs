@@ -294,7 +294,7 @@ fn render_bucket(
     }
     s.order = order;
     stats.shadow_rays = rays.count.get();
-    stats.seconds.rays = rays.seconds.get();
+    stats.seconds.rays = rays.seconds();
     stats.seconds.shading = clock.elapsed().as_secs_f64();
     if options.shading == ShadingMode::Undersampled && frame_cache.is_none() {
         stats.shading_samples = s.cache.nodes_shaded() - nodes_before;

@@ -20,11 +20,43 @@ pub(crate) enum Moment {
     Shade,
 }
 
-/// Shadow rays traced by one bucket, and the thread-seconds they took.
+/// Shadow rays traced by one bucket, and the thread-seconds they took: one ray in
+/// [`RayCounter::TIMED_EVERY`] is timed and the total scaled from those (reading
+/// the clock twice per ray was 1.5% of a regular frame in `perf`, as much as a
+/// tenth of what it measured).
 #[derive(Debug, Default)]
 pub(crate) struct RayCounter {
     pub count: Cell<u64>,
-    pub seconds: Cell<f64>,
+    /// Rays timed, and the seconds they took.
+    timed: Cell<u64>,
+    timed_seconds: Cell<f64>,
+}
+
+impl RayCounter {
+    /// Every this many rays, one is timed.
+    const TIMED_EVERY: u64 = 8;
+
+    /// Counts one ray, traced by `trace`, timing it if its turn has come.
+    pub fn trace<R>(&self, trace: impl FnOnce() -> R) -> R {
+        let n = self.count.get();
+        self.count.set(n + 1);
+        if !n.is_multiple_of(Self::TIMED_EVERY) {
+            return trace();
+        }
+        let clock = std::time::Instant::now();
+        let r = trace();
+        self.timed_seconds.set(self.timed_seconds.get() + clock.elapsed().as_secs_f64());
+        self.timed.set(self.timed.get() + 1);
+        r
+    }
+
+    /// The thread-seconds of all the rays counted, estimated from the timed ones.
+    pub fn seconds(&self) -> f64 {
+        match self.timed.get() {
+            0 => 0.0,
+            t => self.timed_seconds.get() * self.count.get() as f64 / t as f64,
+        }
+    }
 }
 
 /// The hierarchy shadow rays use: over the shutter, for rays at their own times
@@ -109,7 +141,12 @@ pub(crate) struct ShadowQuery<'a, 'p> {
 
 impl streak_shade::Occlusion for ShadowQuery<'_, '_> {
     fn occluded(&self, origin: Vec3, direction: Vec3, distance: f32) -> bool {
-        let clock = std::time::Instant::now();
+        self.rays.trace(|| self.trace(origin, direction, distance))
+    }
+}
+
+impl ShadowQuery<'_, '_> {
+    fn trace(&self, origin: Vec3, direction: Vec3, distance: f32) -> bool {
         // A tree at one moment ignores the ray's time.
         let time = match self.moment {
             Moment::Time(u) => u,
@@ -119,15 +156,31 @@ impl streak_shade::Occlusion for ShadowQuery<'_, '_> {
         let e = self.bvh.epsilon;
         let side = if self.normal.dot(direction) < 0.0 { -self.normal } else { self.normal };
         let ray = Ray::new(origin + side * e, direction, e, distance - e, time);
-        let hit = match self.ignore {
+        match self.ignore {
             _ if self.prepared.cutouts => tree.occluded_where(&ray, |id, b| {
                 Some(id) != self.ignore && self.prepared.triangle_coverage(id).is_none_or(|c| c.blocks(b))
             }),
             Some(tri) => tree.occluded_ignoring(&ray, tri),
             None => tree.occluded(&ray),
-        };
-        self.rays.count.set(self.rays.count.get() + 1);
-        self.rays.seconds.set(self.rays.seconds.get() + clock.elapsed().as_secs_f64());
-        hit
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RayCounter;
+
+    #[test]
+    fn every_ray_is_counted_and_one_in_eight_timed() {
+        let rays = RayCounter::default();
+        assert_eq!(rays.seconds(), 0.0, "nothing traced, nothing timed");
+        for i in 0..20u32 {
+            assert_eq!(rays.trace(|| i * 2), i * 2, "the trace's answer passes through");
+        }
+        assert_eq!(rays.count.get(), 20);
+        // Rays 0, 8 and 16.
+        assert_eq!(rays.timed.get(), 3);
+        let per_timed = rays.timed_seconds.get() / 3.0;
+        assert!((rays.seconds() - per_timed * 20.0).abs() <= 1e-12, "scaled to every ray");
     }
 }
