@@ -8,7 +8,9 @@ use streak_scene::Scene;
 /// Wall-clock seconds per phase (`load`, `prepare`, `render`, `total`), and the
 /// render's thread-seconds per bucket phase, summed over threads: `geometry`
 /// (instancing, setup, sample tests), `shading` (shader evaluations without their
-/// rays), `rays` (shadow rays) and `filter` (reconstruction and the tile's layers).
+/// rays), `rays` (shadow rays; one in eight is timed and the sum scaled to all, as
+/// reading the clock around every ray cost a tenth of what it measured) and
+/// `filter` (reconstruction and the tile's layers).
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct Seconds {
     pub load: f64,
