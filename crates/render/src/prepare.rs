@@ -156,7 +156,7 @@ pub(crate) struct Prepared<'s> {
     still: Vec<bool>,
     /// `shade_frames[mesh]`: each mesh at the undersampled shading moment.
     pub shade_frames: Vec<MeshFrame<'s>>,
-    pub triangles: Vec<Triangle>,
+    pub triangles: std::sync::Arc<[Triangle]>,
     /// First global vertex of each mesh.
     vertex_offset: Vec<u32>,
     /// Whether each mesh's vertex paths are linearized.
@@ -276,7 +276,7 @@ impl<'s> Prepared<'s> {
             world_frames,
             still: Vec::new(),
             shade_frames,
-            triangles,
+            triangles: triangles.into(),
             vertex_offset,
             linear: vec![false; scene.meshes.len()],
             knot_start: Vec::new(),
@@ -331,12 +331,30 @@ impl<'s> Prepared<'s> {
         if options.shading == crate::ShadingMode::Undersampled {
             prepared.texel_scales = prepared.texel_scales();
         }
-        let bounds = prepared.linearize_and_bound(options.motion_tolerance);
-        prepared.bin(&bounds, options.filter.radius, options.filter.margin());
-        if options.shadows && prepared.lights.iter().any(streak_shade::Light::casts_shadows) {
-            let regular = options.shading == crate::ShadingMode::Regular;
-            prepared.shadows = Some(crate::shadow::ShadowBvh::build(&prepared, regular)?);
-        }
+        // The shadow hierarchy needs only the scene at the world keys (or the shading
+        // moment), so it is built while the raster paths are linearized and binned:
+        // both have serial stretches, which the other fills.
+        let shadows = options.shadows && prepared.lights.iter().any(streak_shade::Light::casts_shadows);
+        let world_frames = std::mem::take(&mut prepared.world_frames);
+        let shade_frames = std::mem::take(&mut prepared.shade_frames);
+        let inputs = crate::shadow::ShadowInputs {
+            scene,
+            triangles: std::sync::Arc::clone(&prepared.triangles),
+            vertex_offset: prepared.vertex_offset.clone(),
+            world_frames: &world_frames,
+            shade_frames: &shade_frames,
+        };
+        let regular = options.shading == crate::ShadingMode::Regular;
+        let (tree, ()) = rayon::join(
+            || shadows.then(|| crate::shadow::ShadowBvh::build(&inputs, regular)).transpose(),
+            || {
+                let bounds = prepared.linearize_and_bound(options.motion_tolerance);
+                prepared.bin(&bounds, options.filter.radius, options.filter.margin());
+            },
+        );
+        prepared.world_frames = world_frames;
+        prepared.shade_frames = shade_frames;
+        prepared.shadows = tree?;
         Ok(prepared)
     }
 
@@ -405,7 +423,7 @@ impl<'s> Prepared<'s> {
             .collect();
         // Per mesh: st area, world area, triangles.
         let mut sums = vec![(0f64, 0f64, 0u32); self.scene.meshes.len()];
-        for t in &self.triangles {
+        for t in self.triangles.iter() {
             let m = t.mesh as usize;
             let Some(st) = st[m] else { continue };
             let f = &self.shade_frames[m];
@@ -443,7 +461,7 @@ impl<'s> Prepared<'s> {
         };
         // Per lower vertex, room for each edge filed under it: (higher vertex, id).
         let mut start = vec![0u32; vertices + 1];
-        for t in &self.triangles {
+        for t in self.triangles.iter() {
             for (p, _) in corners(t) {
                 start[p as usize + 1] += 1;
             }

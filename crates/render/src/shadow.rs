@@ -59,6 +59,19 @@ impl RayCounter {
     }
 }
 
+/// What the shadow hierarchy is built from: the scene's triangles (global vertex
+/// ids from each mesh's offset) and its meshes at the world keys and at the shading
+/// moment, apart from the rest of [`Prepared`] so that it can be built while the
+/// rest is prepared.
+pub(crate) struct ShadowInputs<'a, 's> {
+    pub scene: &'s streak_scene::Scene,
+    pub triangles: std::sync::Arc<[crate::prepare::Triangle]>,
+    /// Per mesh, its first global vertex.
+    pub vertex_offset: Vec<u32>,
+    pub world_frames: &'a [Vec<crate::prepare::MeshFrame<'s>>],
+    pub shade_frames: &'a [crate::prepare::MeshFrame<'s>],
+}
+
 /// The hierarchy shadow rays use: over the shutter, for rays at their own times
 /// (regular shading), or at the undersampled shading moment.
 #[derive(Debug)]
@@ -75,14 +88,14 @@ impl ShadowBvh {
     ///
     /// # Errors
     /// Geometry the hierarchy cannot hold (more than `streak_trace::MAX_TRIANGLES`).
-    pub fn build(prepared: &Prepared<'_>, regular: bool) -> Result<Self, streak_trace::TraceError> {
+    pub fn build(prepared: &ShadowInputs<'_, '_>, regular: bool) -> Result<Self, streak_trace::TraceError> {
         let scene = prepared.scene;
         let vertex_count = scene.vertex_count();
         let triangles: Vec<[u32; 3]> = prepared
             .triangles
             .iter()
             .map(|t| {
-                let base = prepared.vertex_offset(t.mesh as usize);
+                let base = prepared.vertex_offset.get(t.mesh as usize).copied().unwrap_or(0);
                 t.vertices.map(|v| base + v)
             })
             .collect();
