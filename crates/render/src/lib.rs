@@ -324,6 +324,12 @@ fn check_options(o: &RenderOptions) -> Result<(), RenderError> {
     if o.light_samples == 0 || o.light_samples > 1024 {
         return bad("light samples must be between 1 and 1024");
     }
+    // A bucket's samples are indexed in 32 bits (the rasterizer's gathered tests).
+    let margin = 2 * o.filter.margin().max(0) as u64;
+    let side = |image: u32| u64::from(o.bucket_size.min(image)) + margin;
+    if side(o.width) * side(o.height) * u64::from(o.spp) > u64::from(u32::MAX) {
+        return bad("bucket size and spp give more than 2^32 samples per bucket: use smaller buckets");
+    }
     if o.threads == Some(0) {
         return bad("threads must be at least 1");
     }

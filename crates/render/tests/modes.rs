@@ -133,6 +133,9 @@ fn invalid_options_are_errors_not_panics() {
         streak_render::RenderOptions { time_slices: 0, ..options(8, 8) },
         streak_render::RenderOptions { motion_tolerance: f32::NAN, ..options(8, 8) },
         streak_render::RenderOptions { threads: Some(0), ..options(8, 8) },
+        // A bucket of 4096 x 4096 pixels of 4096 samples: more than 32-bit sample
+        // indices hold.
+        streak_render::RenderOptions { bucket_size: 4096, spp: 4096, ..options(4096, 4096) },
         streak_render::RenderOptions {
             filter: streak_render::Filter { kind: streak_render::FilterKind::Gaussian, radius: 1e9 },
             ..options(8, 8)
