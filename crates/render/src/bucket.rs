@@ -196,101 +196,97 @@ fn render_bucket(
     let spp = s.samples.spp() as usize;
     for &i in &order {
         let (i, p) = (i as usize, i as usize / spp);
-        {
-            let local = s.visibility.triangle[i];
-            let global = candidates[local as usize];
-            let tri = prepared.triangles[global as usize];
-            let bary = s.visibility.barycentrics[i];
-            let color = match options.shading {
-                ShadingMode::Regular => {
-                    // At the sample's own time: the triangle between the world keys around it.
-                    let u = s.samples.time(i);
-                    let (a, b, f) = prepared.world_frames_at(tri.mesh as usize, u);
-                    // The corners at both keys, kept from the last sample when it saw
-                    // the same triangle in the same segment (most samples of a pixel
-                    // do: they are in time order).
-                    let key = (global, std::ptr::from_ref(a) as usize);
-                    if regular_corners.as_ref().is_some_and(|(k, _, _)| *k != key) {
-                        regular_corners = None;
-                    }
-                    let (_, ca, cb) = regular_corners
-                        .get_or_insert_with(|| (key, corners(a, tri.vertices), corners(b, tri.vertices)));
-                    let c = ca.lerp(cb, f);
-                    let eye = a.eye.lerp(b.eye, f);
-                    s.shading_per_pixel[p] = s.shading_per_pixel[p].saturating_add(1);
-                    stats.shading_samples += 1;
-                    let nodes = [bary];
-                    let mut out = [Vec3::ZERO];
-                    // Light samples hashed from the pixel and the sample, like its time.
-                    let w = region.width() as usize;
-                    let pixel = [(region.x0 + (p % w) as i32) as u32, (region.y0 + (p / w) as i32) as u32];
-                    let sample = (i - s.samples.pixel_samples(p).start) as u32;
-                    let key = |_: usize| (pixel, sample);
-                    shade_points(prepared, &c, eye, Moment::Time(u), Some(global), tri, &nodes, &mut out, &rays, &key);
-                    out[0]
+        let local = s.visibility.triangle[i];
+        let global = candidates[local as usize];
+        let tri = prepared.triangles[global as usize];
+        let bary = s.visibility.barycentrics[i];
+        let color = match options.shading {
+            ShadingMode::Regular => {
+                // At the sample's own time: the triangle between the world keys around it.
+                let u = s.samples.time(i);
+                let (a, b, f) = prepared.world_frames_at(tri.mesh as usize, u);
+                // The corners at both keys, kept from the last sample when it saw
+                // the same triangle in the same segment (most samples of a pixel
+                // do: they are in time order).
+                let key = (global, std::ptr::from_ref(a) as usize);
+                if regular_corners.as_ref().is_some_and(|(k, _, _)| *k != key) {
+                    regular_corners = None;
                 }
-                ShadingMode::Undersampled => {
-                    let frame = &prepared.shade_frames[tri.mesh as usize];
-                    let mut shaded = false;
-                    let level = prepared.levels.get(global as usize).copied().unwrap_or(options.level);
-                    let mut k = prepared.fine_levels.get(global as usize).copied().unwrap_or(level.get());
-                    if let Some(&seen) = s.visible_per_triangle.get(local as usize) {
-                        // The share of the triangle's nodes that fall in this bucket.
-                        let area = prepared.areas.get(global as usize).copied().unwrap_or(f32::INFINITY);
-                        let share = (region.area() as f32 / area).min(1.0);
-                        k = coarsest_for(k, seen, share);
-                    }
-                    let level = Level::new(k.min(streak_subdiv::MAX_LEVEL)).unwrap_or(level);
-                    if let Some(cache) = frame_cache.filter(|_| k >= LAZY_LEVEL) {
-                        // Fine levels: only the nodes of the subtriangle this sample is in.
-                        let n = 1u32 << (k - 1);
-                        let (nodes, weights) = locate(n, bary);
-                        let mut color = Vec3::ZERO;
-                        for ((i, j), w) in nodes.into_iter().zip(weights) {
-                            let (key, spec) = node_at(prepared, n, global, tri, i, j);
-                            let c = *s.memo.entry(key.get()).or_insert_with(|| {
-                                s.shading_per_pixel[p] = s.shading_per_pixel[p].saturating_add(1);
-                                cache.get_or_shade(key, || shade_node(prepared, key, spec, global, tri, &rays))
-                            });
-                            color += c * w;
-                        }
-                        s.colors[i] = color.extend(1.0);
-                        continue;
-                    }
-                    let color = s.cache.lookup_at(local, level, bary, |nodes, out| {
-                        shaded = true;
-                        node_count = level.node_count() as u32;
-                        match frame_cache {
-                            Some(cache) => {
-                                gather_nodes(prepared, cache, &mut s.gathered, level, global, tri, out, &rays)
-                            }
-                            None => {
-                                let c = corners(frame, tri.vertices);
-                                // Per-bucket nodes: hashed from the triangle and the node.
-                                let key = |index: usize| ([global, NODE_KEY_SALT], index as u32);
-                                shade_points(
-                                    prepared,
-                                    &c,
-                                    frame.eye,
-                                    Moment::Shade,
-                                    Some(global),
-                                    tri,
-                                    nodes,
-                                    out,
-                                    &rays,
-                                    &key,
-                                );
-                            }
-                        }
-                    });
-                    if shaded {
-                        s.shading_per_pixel[p] = s.shading_per_pixel[p].saturating_add(node_count);
-                    }
-                    color
+                let (_, ca, cb) =
+                    regular_corners.get_or_insert_with(|| (key, corners(a, tri.vertices), corners(b, tri.vertices)));
+                let c = ca.lerp(cb, f);
+                let eye = a.eye.lerp(b.eye, f);
+                s.shading_per_pixel[p] = s.shading_per_pixel[p].saturating_add(1);
+                stats.shading_samples += 1;
+                let nodes = [bary];
+                let mut out = [Vec3::ZERO];
+                // Light samples hashed from the pixel and the sample, like its time.
+                let w = region.width() as usize;
+                let pixel = [(region.x0 + (p % w) as i32) as u32, (region.y0 + (p / w) as i32) as u32];
+                let sample = (i - s.samples.pixel_samples(p).start) as u32;
+                let key = |_: usize| (pixel, sample);
+                shade_points(prepared, &c, eye, Moment::Time(u), Some(global), tri, &nodes, &mut out, &rays, &key);
+                out[0]
+            }
+            ShadingMode::Undersampled => {
+                let frame = &prepared.shade_frames[tri.mesh as usize];
+                let mut shaded = false;
+                let level = prepared.levels.get(global as usize).copied().unwrap_or(options.level);
+                let mut k = prepared.fine_levels.get(global as usize).copied().unwrap_or(level.get());
+                if let Some(&seen) = s.visible_per_triangle.get(local as usize) {
+                    // The share of the triangle's nodes that fall in this bucket.
+                    let area = prepared.areas.get(global as usize).copied().unwrap_or(f32::INFINITY);
+                    let share = (region.area() as f32 / area).min(1.0);
+                    k = coarsest_for(k, seen, share);
                 }
-            };
-            s.colors[i] = color.extend(1.0);
-        }
+                let level = Level::new(k.min(streak_subdiv::MAX_LEVEL)).unwrap_or(level);
+                if let Some(cache) = frame_cache.filter(|_| k >= LAZY_LEVEL) {
+                    // Fine levels: only the nodes of the subtriangle this sample is in.
+                    let n = 1u32 << (k - 1);
+                    let (nodes, weights) = locate(n, bary);
+                    let mut color = Vec3::ZERO;
+                    for ((i, j), w) in nodes.into_iter().zip(weights) {
+                        let (key, spec) = node_at(prepared, n, global, tri, i, j);
+                        let c = *s.memo.entry(key.get()).or_insert_with(|| {
+                            s.shading_per_pixel[p] = s.shading_per_pixel[p].saturating_add(1);
+                            cache.get_or_shade(key, || shade_node(prepared, key, spec, global, tri, &rays))
+                        });
+                        color += c * w;
+                    }
+                    s.colors[i] = color.extend(1.0);
+                    continue;
+                }
+                let color = s.cache.lookup_at(local, level, bary, |nodes, out| {
+                    shaded = true;
+                    node_count = level.node_count() as u32;
+                    match frame_cache {
+                        Some(cache) => gather_nodes(prepared, cache, &mut s.gathered, level, global, tri, out, &rays),
+                        None => {
+                            let c = corners(frame, tri.vertices);
+                            // Per-bucket nodes: hashed from the triangle and the node.
+                            let key = |index: usize| ([global, NODE_KEY_SALT], index as u32);
+                            shade_points(
+                                prepared,
+                                &c,
+                                frame.eye,
+                                Moment::Shade,
+                                Some(global),
+                                tri,
+                                nodes,
+                                out,
+                                &rays,
+                                &key,
+                            );
+                        }
+                    }
+                });
+                if shaded {
+                    s.shading_per_pixel[p] = s.shading_per_pixel[p].saturating_add(node_count);
+                }
+                color
+            }
+        };
+        s.colors[i] = color.extend(1.0);
     }
     s.order = order;
     stats.shadow_rays = rays.count.get();
