@@ -20,6 +20,7 @@
 
 use crate::{Input, Mesh, SceneError, VertexInput};
 use glam::{Mat4, Vec3};
+use rayon::prelude::*;
 use streak_raster::Projection;
 use streak_trajectory::{AnimatedTransform, PointSamples};
 
@@ -352,8 +353,9 @@ impl Curves {
         let world = self.world_from_object.eval(view.time);
         let camera_from_object = view.camera_from_world * world;
         let at = self.points.eval_all(view.time);
+        // Each curve measured on its own: in parallel, in order.
         curves
-            .iter()
+            .par_iter()
             .map(|curve| {
                 (0..curve.segments)
                     .map(|s| match (self.basis, view.projection) {
@@ -462,29 +464,27 @@ impl Curves {
         let mut tangents = Vec::with_capacity(positions.capacity());
         for k in 0..self.points.times().len() {
             let p = self.points.sample(k);
-            let mut pos = Vec::with_capacity(2 * params.len());
-            let mut nor = Vec::with_capacity(2 * params.len());
-            let mut tan = Vec::with_capacity(2 * params.len());
-            for &(ci, s, u) in &params {
-                let curve = &curves[ci];
-                let (at, d) = self.eval(curve, p, s, u);
-                let t = d.normalize_or(Vec3::Y);
-                let facing = match &self.normals {
-                    Some(n) => self.primvar(n, curve, s, u),
-                    None if orthographic => view_back,
-                    None => eye_object - at,
-                };
-                let facing = facing.normalize_or(Vec3::Z);
-                let side = t.cross(facing).normalize_or(t.any_orthonormal_vector());
-                let half = 0.5 * self.primvar(&self.widths, curve, s, u) * side;
-                pos.extend([at - half, at + half]);
-                let normal = side.cross(t).normalize_or(facing);
-                nor.extend([normal, normal]);
-                tan.extend([t, t]);
-            }
-            positions.push(pos);
-            normals.push(nor);
-            tangents.push(tan);
+            // Each tessellated point from its curve alone: in parallel, in order.
+            let ribbon: Vec<([Vec3; 2], Vec3, Vec3)> = params
+                .par_iter()
+                .map(|&(ci, s, u)| {
+                    let curve = &curves[ci];
+                    let (at, d) = self.eval(curve, p, s, u);
+                    let t = d.normalize_or(Vec3::Y);
+                    let facing = match &self.normals {
+                        Some(n) => self.primvar(n, curve, s, u),
+                        None if orthographic => view_back,
+                        None => eye_object - at,
+                    };
+                    let facing = facing.normalize_or(Vec3::Z);
+                    let side = t.cross(facing).normalize_or(t.any_orthonormal_vector());
+                    let half = 0.5 * self.primvar(&self.widths, curve, s, u) * side;
+                    ([at - half, at + half], side.cross(t).normalize_or(facing), t)
+                })
+                .collect();
+            positions.push(ribbon.iter().flat_map(|r| r.0).collect());
+            normals.push(ribbon.iter().flat_map(|r| [r.1, r.1]).collect());
+            tangents.push(ribbon.iter().flat_map(|r| [r.2, r.2]).collect());
         }
         let times = self.points.times().to_vec();
         let err = |e: streak_trajectory::TrajectoryError| SceneError::invalid(&self.path, "points", e.to_string());
