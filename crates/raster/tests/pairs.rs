@@ -1,9 +1,9 @@
 //! Two moving triangles rasterized together see exactly what they see one after the
-//! other.
+//! other, and what testing every sample against them sees.
 
 use glam::Vec3;
 use proptest::prelude::*;
-use streak_raster::{LinearVertex, Moving, MovingTriangle, Rect, SampleSet, Visibility};
+use streak_raster::{LinearVertex, Moving, MovingTriangle, Rect, SUBPIXEL_SCALE, SampleSet, Visibility};
 
 /// A corner at `p` at the interval's start moving by `d` per unit of shutter.
 fn corner(p: (f32, f32, f32), d: (f32, f32, f32)) -> LinearVertex {
@@ -64,6 +64,61 @@ proptest! {
             prop_assert_eq!(apart.triangle[i], together.triangle[i], "sample {} ({} seen by the pair)", i, seen);
             prop_assert_eq!(apart.depth[i].to_bits(), together.depth[i].to_bits());
             prop_assert_eq!(apart.barycentrics[i], together.barycentrics[i]);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(100))]
+
+    /// The rasterizer's pixel intervals, strata and gathered eight-lane tests (the
+    /// buffer filled and emptied within a pixel at high spp) keep exactly the hits of
+    /// testing every sample of the region, in its interval, against each triangle in
+    /// order.
+    #[test]
+    fn a_pair_sees_what_testing_every_sample_sees(
+        quad in proptest::collection::vec((point(), motion()), 4),
+        slow in any::<bool>(),
+        spp in prop_oneof![Just(1u32), Just(16), Just(64), Just(256)],
+        run in (0u32..4, 1u32..5),
+        seed in any::<u32>(),
+    ) {
+        let scale = if slow { 0.05 } else { 1.0 };
+        let c = |&(p, d): &((f32, f32, f32), (f32, f32, f32))| corner(p, (d.0 * scale, d.1 * scale, d.2));
+        let [a, b, cc, d] = [c(&quad[0]), c(&quad[1]), c(&quad[2]), c(&quad[3])];
+        let (t0, t1) = (run.0 as f32 / 4.0, ((run.0 + run.1) as f32 / 4.0).min(1.0));
+        let (Some(first), Some(second)) = (MovingTriangle::new([a, b, cc], t0, t1), MovingTriangle::new([a, cc, d], t0, t1))
+        else {
+            return Ok(());
+        };
+        let region = Rect { x0: 2, y0: 3, x1: 22, y1: 21 };
+        let mut samples = SampleSet::default();
+        samples.generate(region, spp, 4, seed);
+        let mut tests = vec![0u32; region.area()];
+        let mut rasterized = Visibility::default();
+        rasterized.reset(samples.len());
+        let group = [
+            Moving { moving: &first, triangle: 0, coverage: None },
+            Moving { moving: &second, triangle: 1, coverage: None },
+        ];
+        samples.rasterize_moving_group(&group, &mut rasterized, &mut tests);
+        let mut hits = 0;
+        for i in 0..samples.len() {
+            let t = samples.time(i);
+            let [x, y] = samples.position(i).map(|v| (v * SUBPIXEL_SCALE) as i64);
+            let (mut triangle, mut depth) = (Visibility::NONE, f32::INFINITY);
+            if t >= t0 && t < t1 {
+                for (k, m) in [&first, &second].into_iter().enumerate() {
+                    if let Some(hit) = m.test(x, y, t)
+                        && hit.depth < depth
+                    {
+                        (triangle, depth) = (k as u32, hit.depth);
+                    }
+                }
+            }
+            hits += usize::from(triangle != Visibility::NONE);
+            prop_assert_eq!(rasterized.triangle[i], triangle, "sample {} at time {} ({} hits so far)", i, t, hits);
+            prop_assert_eq!(rasterized.depth[i].to_bits(), depth.to_bits());
         }
     }
 }
