@@ -18,6 +18,33 @@ fn motion() -> impl Strategy<Value = (f32, f32, f32)> {
     (-30.0f32..30.0, -30.0f32..30.0, -0.5f32..0.5)
 }
 
+/// A drawn corner: a point and its motion.
+type Drawn = ((f32, f32, f32), (f32, f32, f32));
+
+/// The corner of `drawn`, its motion in x and y a twentieth when `slow` (pixels then
+/// see a triangle over many strata).
+fn drawn_corner(&(p, d): &Drawn, slow: bool) -> LinearVertex {
+    let scale = if slow { 0.05 } else { 1.0 };
+    corner(p, (d.0 * scale, d.1 * scale, d.2))
+}
+
+/// The quad of four drawn corners split along a diagonal, as a ribbon piece is, over
+/// the run of `run.1` quarters of the shutter from quarter `run.0`: both triangles
+/// and the interval, or `None` when one is not in front of the camera.
+fn quad_pair(quad: &[Drawn], slow: bool, run: (u32, u32)) -> Option<(MovingTriangle, MovingTriangle, f32, f32)> {
+    let [a, b, c, d] = [0, 1, 2, 3].map(|i| drawn_corner(&quad[i], slow));
+    let (t0, t1) = (run.0 as f32 / 4.0, ((run.0 + run.1) as f32 / 4.0).min(1.0));
+    Some((MovingTriangle::new([a, b, c], t0, t1)?, MovingTriangle::new([a, c, d], t0, t1)?, t0, t1))
+}
+
+/// The samples of the tests' region (four slices), and a test counter per pixel.
+fn region_samples(spp: u32, seed: u32) -> (SampleSet, Vec<u32>) {
+    let region = Rect { x0: 2, y0: 3, x1: 22, y1: 21 };
+    let mut samples = SampleSet::default();
+    samples.generate(region, spp, 4, seed);
+    (samples, vec![0u32; region.area()])
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]
 
@@ -31,23 +58,13 @@ proptest! {
         run in (0u32..4, 1u32..5),
         seed in any::<u32>(),
     ) {
-        let scale = if slow { 0.05 } else { 1.0 };
-        let c = |&(p, d): &((f32, f32, f32), (f32, f32, f32))| corner(p, (d.0 * scale, d.1 * scale, d.2));
-        let [a, b, cc, d] = [c(&quad[0]), c(&quad[1]), c(&quad[2]), c(&quad[3])];
-        let (t0, t1) = (run.0 as f32 / 4.0, ((run.0 + run.1) as f32 / 4.0).min(1.0));
-        // A quad split along a diagonal, as a ribbon piece is.
-        let (Some(first), Some(second)) = (MovingTriangle::new([a, b, cc], t0, t1), MovingTriangle::new([a, cc, d], t0, t1))
-        else {
-            return Ok(());
-        };
-        let region = Rect { x0: 2, y0: 3, x1: 22, y1: 21 };
-        let mut samples = SampleSet::default();
-        samples.generate(region, spp, 4, seed);
-        let mut tests = vec![0u32; region.area()];
+        let Some((first, second, _, _)) = quad_pair(&quad, slow, run) else { return Ok(()) };
+        let (samples, mut tests) = region_samples(spp, seed);
         // Something already seen in front of or behind them, for early rejection.
         let mut start = Visibility::default();
         start.reset(samples.len());
-        if let Some(o) = MovingTriangle::new([c(&occluder[0]), c(&occluder[1]), c(&occluder[2])], 0.0, 1.0) {
+        let o = [0, 1, 2].map(|i| drawn_corner(&occluder[i], slow));
+        if let Some(o) = MovingTriangle::new(o, 0.0, 1.0) {
             samples.rasterize_moving(&o, 7, &mut start, &mut tests);
         }
         let mut apart = start.clone();
@@ -83,18 +100,8 @@ proptest! {
         run in (0u32..4, 1u32..5),
         seed in any::<u32>(),
     ) {
-        let scale = if slow { 0.05 } else { 1.0 };
-        let c = |&(p, d): &((f32, f32, f32), (f32, f32, f32))| corner(p, (d.0 * scale, d.1 * scale, d.2));
-        let [a, b, cc, d] = [c(&quad[0]), c(&quad[1]), c(&quad[2]), c(&quad[3])];
-        let (t0, t1) = (run.0 as f32 / 4.0, ((run.0 + run.1) as f32 / 4.0).min(1.0));
-        let (Some(first), Some(second)) = (MovingTriangle::new([a, b, cc], t0, t1), MovingTriangle::new([a, cc, d], t0, t1))
-        else {
-            return Ok(());
-        };
-        let region = Rect { x0: 2, y0: 3, x1: 22, y1: 21 };
-        let mut samples = SampleSet::default();
-        samples.generate(region, spp, 4, seed);
-        let mut tests = vec![0u32; region.area()];
+        let Some((first, second, t0, t1)) = quad_pair(&quad, slow, run) else { return Ok(()) };
+        let (samples, mut tests) = region_samples(spp, seed);
         let mut rasterized = Visibility::default();
         rasterized.reset(samples.len());
         let group = [
