@@ -189,9 +189,7 @@ fn render_bucket(
     order.clear();
     order.extend((0..s.samples.len() as u32).filter(|&i| s.visibility.is_hit(i as usize)));
     if options.shading == ShadingMode::Regular {
-        let segments = prepared.world_frames.first().map_or(1, |f| f.len().saturating_sub(1).max(1));
-        let segment = |i: u32| ((s.samples.time(i as usize) * segments as f32) as usize).min(segments - 1);
-        order.sort_by_key(|&i| segment(i));
+        order.sort_by_key(|&i| prepared.world_segment(s.samples.time(i as usize)));
     }
     let spp = s.samples.spp() as usize;
     for &i in &order {

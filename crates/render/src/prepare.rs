@@ -560,10 +560,17 @@ impl<'s> Prepared<'s> {
         if frames.len() < 2 {
             return (&frames[0], &frames[0], 0.0);
         }
-        let segments = (frames.len() - 1) as f32;
-        let x = (u.clamp(0.0, 1.0) * segments).min(segments);
-        let j = (x as usize).min(frames.len() - 2);
-        (&frames[j], &frames[j + 1], x - j as f32)
+        let (j, f) = segment_at(u, frames.len());
+        (&frames[j], &frames[j + 1], f)
+    }
+
+    /// The world segment (of every mesh: they have the same world keys) that
+    /// shutter fraction `u` falls in, as [`Self::world_frames_at`] finds it.
+    pub fn world_segment(&self, u: f32) -> usize {
+        match self.world_frames.first() {
+            Some(frames) if frames.len() >= 2 => segment_at(u, frames.len()).0,
+            _ => 0,
+        }
     }
     /// The lights at shutter fraction `u` (between the world keys, as the geometry
     /// that shading sees), or at the undersampled shading moment.
@@ -944,6 +951,15 @@ fn reaching(runs: &[(u32, u32, (Vec2, Vec2))], region: streak_raster::Rect) -> O
     let last = runs.iter().rev().find(reaches).unwrap_or(first);
     let slice = |k: u32| k.min(u32::from(u16::MAX)) as u16;
     Some([slice(first.0), slice(last.1.saturating_sub(1).max(first.0))])
+}
+
+/// The segment between `keys >= 2` uniformly spaced keys that shutter fraction `u`
+/// (clamped to the shutter) falls in, and the fraction of the way through it.
+fn segment_at(u: f32, keys: usize) -> (usize, f32) {
+    let segments = (keys - 1) as f32;
+    let x = (u.clamp(0.0, 1.0) * segments).min(segments);
+    let j = (x as usize).min(keys - 2);
+    (j, x - j as f32)
 }
 
 pub(crate) fn key_time(k: u32, count: u32) -> f32 {

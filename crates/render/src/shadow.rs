@@ -88,14 +88,14 @@ impl ShadowBvh {
     ///
     /// # Errors
     /// Geometry the hierarchy cannot hold (more than `streak_trace::MAX_TRIANGLES`).
-    pub fn build(prepared: &ShadowInputs<'_, '_>, regular: bool) -> Result<Self, streak_trace::TraceError> {
-        let scene = prepared.scene;
+    pub fn build(inputs: &ShadowInputs<'_, '_>, regular: bool) -> Result<Self, streak_trace::TraceError> {
+        let scene = inputs.scene;
         let vertex_count = scene.vertex_count();
-        let triangles: Vec<[u32; 3]> = prepared
+        let triangles: Vec<[u32; 3]> = inputs
             .triangles
             .iter()
             .map(|t| {
-                let base = prepared.vertex_offset.get(t.mesh as usize).copied().unwrap_or(0);
+                let base = inputs.vertex_offset.get(t.mesh as usize).copied().unwrap_or(0);
                 t.vertices.map(|v| base + v)
             })
             .collect();
@@ -113,16 +113,16 @@ impl ShadowBvh {
             }
         };
         let (keys, positions) = if regular {
-            let keys = prepared.world_frames.first().map_or(1, Vec::len);
+            let keys = inputs.world_frames.first().map_or(1, Vec::len);
             let mut positions = Vec::with_capacity(keys * vertex_count);
             for k in 0..keys {
-                let frames: Vec<_> = prepared.world_frames.iter().map(|f| &f[k.min(f.len() - 1)]).collect();
+                let frames: Vec<_> = inputs.world_frames.iter().map(|f| &f[k.min(f.len() - 1)]).collect();
                 positions_at(&frames, &mut positions);
             }
             (keys, positions)
         } else {
             let mut positions = Vec::with_capacity(vertex_count);
-            let frames: Vec<_> = prepared.shade_frames.iter().collect();
+            let frames: Vec<_> = inputs.shade_frames.iter().collect();
             positions_at(&frames, &mut positions);
             (1, positions)
         };
