@@ -37,6 +37,11 @@ fn quad_pair(quad: &[Drawn], slow: bool, run: (u32, u32)) -> Option<(MovingTrian
     Some((MovingTriangle::new([a, b, c], t0, t1)?, MovingTriangle::new([a, c, d], t0, t1)?, t0, t1))
 }
 
+/// Two triangles rasterized together, recording local indices 0 and 1.
+fn pair<'a>(first: &'a MovingTriangle, second: &'a MovingTriangle) -> [Moving<'a>; 2] {
+    [Moving { moving: first, triangle: 0, coverage: None }, Moving { moving: second, triangle: 1, coverage: None }]
+}
+
 /// The samples of the tests' region (four slices), and a test counter per pixel.
 fn region_samples(spp: u32, seed: u32) -> (SampleSet, Vec<u32>) {
     let region = Rect { x0: 2, y0: 3, x1: 22, y1: 21 };
@@ -71,11 +76,7 @@ proptest! {
         samples.rasterize_moving(&first, 0, &mut apart, &mut tests);
         samples.rasterize_moving(&second, 1, &mut apart, &mut tests);
         let mut together = start.clone();
-        let group = [
-            Moving { moving: &first, triangle: 0, coverage: None },
-            Moving { moving: &second, triangle: 1, coverage: None },
-        ];
-        samples.rasterize_moving_group(&group, &mut together, &mut tests);
+        samples.rasterize_moving_group(&pair(&first, &second), &mut together, &mut tests);
         let seen = (0..samples.len()).filter(|&i| matches!(apart.triangle[i], 0 | 1)).count();
         for i in 0..samples.len() {
             prop_assert_eq!(apart.triangle[i], together.triangle[i], "sample {} ({} seen by the pair)", i, seen);
@@ -104,11 +105,7 @@ proptest! {
         let (samples, mut tests) = region_samples(spp, seed);
         let mut rasterized = Visibility::default();
         rasterized.reset(samples.len());
-        let group = [
-            Moving { moving: &first, triangle: 0, coverage: None },
-            Moving { moving: &second, triangle: 1, coverage: None },
-        ];
-        samples.rasterize_moving_group(&group, &mut rasterized, &mut tests);
+        samples.rasterize_moving_group(&pair(&first, &second), &mut rasterized, &mut tests);
         let mut hits = 0;
         for i in 0..samples.len() {
             let t = samples.time(i);
@@ -148,11 +145,7 @@ fn a_pair_over_different_intervals_is_rasterized_one_by_one() {
     samples.rasterize_moving(&second, 1, &mut apart, &mut tests);
     let mut together = Visibility::default();
     together.reset(samples.len());
-    let group = [
-        Moving { moving: &first, triangle: 0, coverage: None },
-        Moving { moving: &second, triangle: 1, coverage: None },
-    ];
-    samples.rasterize_moving_group(&group, &mut together, &mut tests);
+    samples.rasterize_moving_group(&pair(&first, &second), &mut together, &mut tests);
     assert!((0..samples.len()).filter(|&i| apart.is_hit(i)).count() > 100);
     assert_eq!(apart.triangle, together.triangle);
     assert_eq!(apart.depth, together.depth);
