@@ -75,6 +75,13 @@ pub struct RenderArgs {
     /// When undersampled shading happens: open, center, close or a shutter fraction.
     #[arg(long, default_value = "center", value_parser = parse_shade_time)]
     pub(crate) shade_time: ShadeTime,
+    /// Undersampled: shade each node at this many moments spread evenly from shutter
+    /// open to close (only those its samples' times fall between), each sample
+    /// lerping the two around its time; 1 shades once, at `--shade-time`. More
+    /// moments keep highlights and self-shadows of moving, turning surfaces where
+    /// regular shading puts them, at up to that many times the nodes' shading.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=i64::from(streak_render::MAX_SHADE_MOMENTS)))]
+    pub(crate) shade_moments: u32,
     /// Render every prim at the frame time.
     #[arg(long)]
     pub(crate) no_motion: bool,
@@ -140,6 +147,7 @@ impl RenderArgs {
             dice_max,
             curve_segment,
             shade_time,
+            shade_moments,
             no_motion,
             no_shadows,
             no_default_light,
@@ -193,6 +201,7 @@ impl RenderArgs {
                 ShadeTime::Fraction(f) => f.to_string(),
             }),
         );
+        opt("--shade-moments", Some(shade_moments.to_string()));
         opt("--light-samples", Some(light_samples.to_string()));
         opt("--seed", Some(seed.to_string()));
         opt("--filter", name(&|| filter.to_possible_value()));
@@ -490,6 +499,7 @@ fn render_options(args: &RenderArgs, scene: &Scene) -> Result<RenderOptions, Str
             CacheArg::Bucket => CacheScope::Bucket,
         },
         shade_time: args.shade_time,
+        shade_moments: args.shade_moments,
         motion: !args.no_motion,
         seed: args.seed,
         filter,

@@ -388,6 +388,37 @@ fn shade_time_changes_the_undersampled_image() {
 }
 
 #[test]
+fn shade_moments_move_undersampled_shading_towards_regular() {
+    // The fur fixture turns under its lights: nodes shaded at three moments give an
+    // image nearer regular shading's than nodes shaded once, at the same visibility,
+    // and the stats say how many moments were used.
+    let dir = TempDir::new("shade-moments");
+    let scene = fixture("fur.usdc");
+    let base = ["--res", "80x60", "--spp", "8"];
+    for (name, more) in [
+        ("regular", &["--shading", "regular"][..]),
+        ("once", &["--stats", "once.json"]),
+        ("three", &["--shade-moments", "3", "--stats", "three.json"]),
+    ] {
+        let mut args = base.to_vec();
+        args.extend(more);
+        assert_success(&render(&dir, Some(&scene), &format!("{name}.exr"), &args));
+    }
+    let psnr = |a: &str| -> f64 {
+        let out = streak(&dir.0, ["compare", a, "regular.exr", "--json"]);
+        assert_success(&out);
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("compare --json prints JSON");
+        v["psnr_db"].as_f64().unwrap_or(f64::INFINITY)
+    };
+    let (once, three) = (psnr("once.exr"), psnr("three.exr"));
+    assert!(three > once, "three moments {three:.2} dB against regular, one {once:.2}");
+    let (s1, s3) = (stats(&dir.join("once.json")), stats(&dir.join("three.json")));
+    assert_eq!((uint(&s1, "shade_moments"), uint(&s3, "shade_moments")), (1, 3));
+    assert!(uint(&s3, "shading_samples") > uint(&s1, "shading_samples"));
+    assert_eq!(uint(&s3, "visible_samples"), uint(&s1, "visible_samples"));
+}
+
+#[test]
 fn thread_count_does_not_change_the_image() {
     let dir = TempDir::new("threads");
     let args = ["--res", "96x64", "--spp", "4", "--bucket", "16"];
@@ -588,6 +619,8 @@ fn bad_option_values_fail_with_one_line() {
         (&["--level", "9"], "--level"),
         (&["--spp", "0"], "spp"),
         (&["--shading", "fast"], "--shading"),
+        (&["--shade-moments", "0"], "--shade-moments"),
+        (&["--shade-moments", "17"], "--shade-moments"),
         (&["--no-such-option"], "--no-such-option"),
     ] {
         for scene in [None, Some(scene.as_path())] {

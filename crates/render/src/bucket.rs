@@ -38,10 +38,11 @@ struct Scratch {
     shading_per_pixel: Vec<u32>,
     tile: Tile,
     cache: ShadingCache<Vec3>,
-    /// The frame-cache nodes this bucket has looked up lazily.
-    memo: streak_cache::NodeMap<Vec3>,
-    /// The frame-cache nodes this bucket has gathered for whole triangles.
-    gathered: streak_cache::NodeMap<Vec3>,
+    /// Per shading moment, the frame-cache nodes this bucket has looked up lazily.
+    memo: Vec<streak_cache::NodeMap<Vec3>>,
+    /// Per shading moment, the frame-cache nodes this bucket has gathered for whole
+    /// triangles.
+    gathered: Vec<streak_cache::NodeMap<Vec3>>,
     /// Pixels in which each local triangle is visible (with a shading rate), and the
     /// last pixel counted for it.
     visible_per_triangle: Vec<u32>,
@@ -65,8 +66,10 @@ pub(crate) fn render_buckets(
     let image = prepared.grid.image();
     let window = options.part.and_then(|p| p.rect(options.width, options.height, options.bucket_size)).unwrap_or(image);
     let film = Mutex::new(Film::window([options.width, options.height], window));
-    let frame_cache = (options.shading == ShadingMode::Undersampled && options.cache == CacheScope::Frame)
-        .then(FrameCache::<Vec3>::new);
+    // One frame cache per shading moment.
+    let frame_caches = (options.shading == ShadingMode::Undersampled && options.cache == CacheScope::Frame)
+        .then(|| prepared.shade_times.iter().map(|_| FrameCache::<Vec3>::new()).collect::<Vec<_>>());
+    let moments = prepared.shade_times.len();
     // The buckets of the window (all of them without a part): a part is whole bucket
     // rows, so each bucket is either in it or not.
     let grid = &prepared.grid;
@@ -90,14 +93,14 @@ pub(crate) fn render_buckets(
                 shading_per_pixel: Vec::new(),
                 tile: Tile::default(),
                 cache: ShadingCache::new(options.level),
-                memo: streak_cache::NodeMap::default(),
-                gathered: streak_cache::NodeMap::default(),
+                memo: vec![streak_cache::NodeMap::default(); moments],
+                gathered: vec![streak_cache::NodeMap::default(); moments],
                 visible_per_triangle: Vec::new(),
                 last_pixel: Vec::new(),
                 order: Vec::new(),
             },
             |scratch, index| {
-                let stats = render_bucket(prepared, options, frame_cache.as_ref(), index, scratch);
+                let stats = render_bucket(prepared, options, frame_caches.as_deref(), index, scratch);
                 // A poisoned lock means another bucket panicked; its pixels are lost
                 // either way, so keep writing ours.
                 film.lock().unwrap_or_else(std::sync::PoisonError::into_inner).write_tile(&scratch.tile);
@@ -106,14 +109,17 @@ pub(crate) fn render_buckets(
             },
         )
         .collect();
-    let frame = frame_cache.map(|c| FrameCacheStats { nodes_shaded: c.nodes_shaded(), bytes: c.bytes() });
+    let frame = frame_caches.map(|caches| FrameCacheStats {
+        nodes_shaded: caches.iter().map(FrameCache::nodes_shaded).sum(),
+        bytes: caches.iter().map(FrameCache::bytes).sum(),
+    });
     (film.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner), stats, frame)
 }
 
 fn render_bucket(
     prepared: &Prepared<'_>,
     options: &RenderOptions,
-    frame_cache: Option<&FrameCache<Vec3>>,
+    frame_caches: Option<&[FrameCache<Vec3>]>,
     index: usize,
     s: &mut Scratch,
 ) -> BucketStats {
@@ -154,9 +160,11 @@ fn render_bucket(
     s.colors.resize(s.samples.len(), Vec4::ZERO);
     s.shading_per_pixel.clear();
     s.shading_per_pixel.resize(region.area(), 0);
-    s.cache.begin_bucket(candidates.len());
-    s.memo.clear();
-    s.gathered.clear();
+    // The bucket cache's slots: local triangle `t` at moment `m` is `t * moments + m`.
+    let moments = prepared.shade_times.len();
+    s.cache.begin_bucket(candidates.len() * moments);
+    s.memo.iter_mut().for_each(streak_cache::NodeMap::clear);
+    s.gathered.iter_mut().for_each(streak_cache::NodeMap::clear);
     // With a shading rate, the visible samples of each triangle in this bucket: a
     // triangle seen by few of them (a body between hairs) is shaded no finer than
     // they need, so undersampling never shades more nodes than regular shading would.
@@ -227,8 +235,6 @@ fn render_bucket(
                 out[0]
             }
             ShadingMode::Undersampled => {
-                let frame = &prepared.shade_frames[tri.mesh as usize];
-                let mut shaded = false;
                 let level = prepared.levels.get(global as usize).copied().unwrap_or(options.level);
                 let mut k = prepared.fine_levels.get(global as usize).copied().unwrap_or(level.get());
                 if let Some(&seen) = s.visible_per_triangle.get(local as usize) {
@@ -238,50 +244,76 @@ fn render_bucket(
                     k = coarsest_for(k, seen, share);
                 }
                 let level = Level::new(k.min(streak_subdiv::MAX_LEVEL)).unwrap_or(level);
-                if let Some(cache) = frame_cache.filter(|_| k >= LAZY_LEVEL) {
-                    // Fine levels: only the nodes of the subtriangle this sample is in.
-                    let n = 1u32 << (k - 1);
-                    let (nodes, weights) = locate(n, bary);
-                    let mut color = Vec3::ZERO;
-                    for ((i, j), w) in nodes.into_iter().zip(weights) {
-                        let (key, spec) = node_at(prepared, n, global, tri, i, j);
-                        let c = *s.memo.entry(key.get()).or_insert_with(|| {
-                            s.shading_per_pixel[p] = s.shading_per_pixel[p].saturating_add(1);
-                            cache.get_or_shade(key, || shade_node(prepared, key, spec, global, tri, &rays))
-                        });
-                        color += c * w;
-                    }
-                    s.colors[i] = color.extend(1.0);
-                    continue;
-                }
-                let color = s.cache.lookup_at(local, level, bary, |nodes, out| {
-                    shaded = true;
-                    node_count = level.node_count() as u32;
-                    match frame_cache {
-                        Some(cache) => gather_nodes(prepared, cache, &mut s.gathered, level, global, tri, out, &rays),
-                        None => {
-                            let c = corners(frame, tri.vertices);
-                            // Per-bucket nodes: hashed from the triangle and the node.
-                            let key = |index: usize| ([global, NODE_KEY_SALT], index as u32);
-                            shade_points(
-                                prepared,
-                                &c,
-                                frame.eye,
-                                Moment::Shade,
-                                Some(global),
-                                tri,
-                                nodes,
-                                out,
-                                &rays,
-                                &key,
-                            );
+                // The colour at the sample's barycentrics of the triangle shaded at
+                // moment `m`.
+                let mut at_moment = |m: usize| -> Vec3 {
+                    if let Some(cache) = frame_caches.map(|c| &c[m]).filter(|_| k >= LAZY_LEVEL) {
+                        // Fine levels: only the nodes of the subtriangle this sample is in.
+                        let n = 1u32 << (k - 1);
+                        let (nodes, weights) = locate(n, bary);
+                        let mut color = Vec3::ZERO;
+                        for ((i, j), w) in nodes.into_iter().zip(weights) {
+                            let (key, spec) = node_at(prepared, n, global, tri, i, j);
+                            let c = *s.memo[m].entry(key.get()).or_insert_with(|| {
+                                s.shading_per_pixel[p] = s.shading_per_pixel[p].saturating_add(1);
+                                cache.get_or_shade(key, || shade_node(prepared, key, spec, global, tri, m, &rays))
+                            });
+                            color += c * w;
                         }
+                        return color;
                     }
-                });
-                if shaded {
-                    s.shading_per_pixel[p] = s.shading_per_pixel[p].saturating_add(node_count);
-                }
-                color
+                    let mut shaded = false;
+                    // (Past `u32` slots, out of range: counted, never shaded.)
+                    let slot = local.saturating_mul(moments as u32).saturating_add(m as u32);
+                    let color = s.cache.lookup_at(slot, level, bary, |nodes, out| {
+                        shaded = true;
+                        node_count = level.node_count() as u32;
+                        match frame_caches {
+                            Some(caches) => {
+                                gather_nodes(
+                                    prepared,
+                                    &caches[m],
+                                    &mut s.gathered[m],
+                                    level,
+                                    global,
+                                    tri,
+                                    m,
+                                    out,
+                                    &rays,
+                                );
+                            }
+                            None => {
+                                let frame = &prepared.shade_frames[m][tri.mesh as usize];
+                                let c = corners(frame, tri.vertices);
+                                // Per-bucket nodes: hashed from the triangle, the moment
+                                // and the node.
+                                let salt = NODE_KEY_SALT | (m as u32) << 24;
+                                let key = |index: usize| ([global, salt], index as u32);
+                                shade_points(
+                                    prepared,
+                                    &c,
+                                    frame.eye,
+                                    Moment::Shade(m),
+                                    Some(global),
+                                    tri,
+                                    nodes,
+                                    out,
+                                    &rays,
+                                    &key,
+                                );
+                            }
+                        }
+                    });
+                    if shaded {
+                        s.shading_per_pixel[p] = s.shading_per_pixel[p].saturating_add(node_count);
+                    }
+                    color
+                };
+                // The moment at or before the sample's time, and the next one's
+                // weight (none with a single moment).
+                let (m, w) = prepared.shade_moment_at(s.samples.time(i));
+                let color = at_moment(m);
+                if w > 0.0 { color.lerp(at_moment(m + 1), w) } else { color }
             }
         };
         s.colors[i] = color.extend(1.0);
@@ -290,7 +322,7 @@ fn render_bucket(
     stats.shadow_rays = rays.count.get();
     stats.seconds.rays = rays.seconds();
     stats.seconds.shading = clock.elapsed().as_secs_f64();
-    if options.shading == ShadingMode::Undersampled && frame_cache.is_none() {
+    if options.shading == ShadingMode::Undersampled && frame_caches.is_none() {
         stats.shading_samples = s.cache.nodes_shaded() - nodes_before;
         stats.cache_bytes = s.cache.bytes();
     }
@@ -954,6 +986,7 @@ fn gather_nodes(
     level: Level,
     global: u32,
     tri: Triangle,
+    moment: usize,
     out: &mut [Vec3],
     rays: &RayCounter,
 ) {
@@ -961,7 +994,7 @@ fn gather_nodes(
         let (key, spec) = node(prepared, level, global, tri, index);
         *o = *memo
             .entry(key.get())
-            .or_insert_with(|| cache.get_or_shade(key, || shade_node(prepared, key, spec, global, tri, rays)));
+            .or_insert_with(|| cache.get_or_shade(key, || shade_node(prepared, key, spec, global, tri, moment, rays)));
     }
 }
 
@@ -972,19 +1005,21 @@ fn shade_node(
     spec: NodeSpec,
     global: u32,
     tri: Triangle,
+    moment: usize,
     rays: &RayCounter,
 ) -> Vec3 {
-    let frame = &prepared.shade_frames[tri.mesh as usize];
+    let frame = &prepared.shade_frames[moment][tri.mesh as usize];
     let (c, b, ignore) = match spec {
         NodeSpec::Vertex(v) => (corners(frame, [v, v, v]), Vec3::X, None),
         NodeSpec::Edge(a, b, f) => (corners(frame, [a, b, b]), Vec3::new(1.0 - f, f, 0.0), None),
         NodeSpec::Face(b) => (corners(frame, tri.vertices), b, Some(global)),
     };
     let mut colour = [Vec3::ZERO];
-    // Light samples hashed from the node's key: the same whoever shades it.
+    // Light samples hashed from the node's key and the moment: the same whoever
+    // shades it.
     let k = key.get();
-    let light_key = |_: usize| ([k as u32, (k >> 32) as u32 ^ NODE_KEY_SALT], 0);
-    shade_points(prepared, &c, frame.eye, Moment::Shade, ignore, tri, &[b], &mut colour, rays, &light_key);
+    let light_key = |_: usize| ([k as u32, (k >> 32) as u32 ^ NODE_KEY_SALT], moment as u32);
+    shade_points(prepared, &c, frame.eye, Moment::Shade(moment), ignore, tri, &[b], &mut colour, rays, &light_key);
     colour[0]
 }
 
@@ -1079,7 +1114,7 @@ fn shade_points(
             };
             let pixels = match moment {
                 Moment::Time(_) => 1.0,
-                Moment::Shade => prepared
+                Moment::Shade(_) => prepared
                     .shading_footprint
                     .unwrap_or_else(|| area.sqrt() / per_pixel / prepared.fixed_segments as f32),
             };

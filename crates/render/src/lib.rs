@@ -16,7 +16,10 @@
 //!   vertex and edge nodes are shared by neighbouring triangles of smooth meshes;
 //!   [`CacheScope::Bucket`] keeps the published per-bucket cache. Each triangle's
 //!   level follows a shading rate ([`RenderOptions::shading_rate`], `--level auto`) or
-//!   is fixed ([`RenderOptions::level`]).
+//!   is fixed ([`RenderOptions::level`]). With [`RenderOptions::shade_moments`]
+//!   `K > 1` a node is shaded at `K` moments from shutter open to close (lazily:
+//!   only the moments its samples' times fall between), and a sample lerps the two
+//!   around its time after the barycentric lookup.
 //!
 //! Both modes use the same visibility samples and the same shader
 //! ([`streak_shade::shade_occluded`], with hard shadows from rays through
@@ -108,6 +111,9 @@ impl ShadeTime {
     }
 }
 
+/// The most moments [`RenderOptions::shade_moments`] allows.
+pub const MAX_SHADE_MOMENTS: u32 = 16;
+
 /// How to render.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderOptions {
@@ -132,6 +138,12 @@ pub struct RenderOptions {
     /// Where undersampled shading caches its nodes.
     pub cache: CacheScope,
     pub shade_time: ShadeTime,
+    /// Undersampled: the moments each node is shaded at. 1 shades once, at
+    /// `shade_time`; `K > 1` shades at `K` moments spread evenly from shutter open
+    /// to close, and each sample takes the colour lerped between the two moments
+    /// around its time (a highlight fixed in space then stays put, as in regular
+    /// shading, instead of being dragged along the motion).
+    pub shade_moments: u32,
     /// False renders every prim at the frame time.
     pub motion: bool,
     pub seed: u32,
@@ -185,6 +197,7 @@ impl Default for RenderOptions {
             shading_rate: Some(1.0),
             cache: CacheScope::Frame,
             shade_time: ShadeTime::Center,
+            shade_moments: 1,
             motion: true,
             seed: 0,
             filter: Filter::default(),
@@ -312,6 +325,9 @@ fn check_options(o: &RenderOptions) -> Result<(), RenderError> {
         && !(0.0..=1.0).contains(&f)
     {
         return bad("shade time fraction must be in [0, 1]");
+    }
+    if o.shade_moments == 0 || o.shade_moments > MAX_SHADE_MOMENTS {
+        return Err(RenderError::InvalidOption(format!("shade moments must be between 1 and {MAX_SHADE_MOMENTS}")));
     }
     if Filter::new(o.filter.kind, o.filter.radius).is_none() {
         return bad("filter radius must be finite and in (0, 8]");

@@ -154,8 +154,11 @@ pub(crate) struct Prepared<'s> {
     pub world_frames: Vec<Vec<MeshFrame<'s>>>,
     /// Per global vertex: whether its raster position is the same at every key.
     still: Vec<bool>,
-    /// `shade_frames[mesh]`: each mesh at the undersampled shading moment.
-    pub shade_frames: Vec<MeshFrame<'s>>,
+    /// `shade_frames[moment][mesh]`: each mesh at each undersampled shading moment
+    /// (one, at `--shade-time`, unless [`crate::RenderOptions::shade_moments`] asks
+    /// for more), whose shutter fractions are `shade_times`.
+    pub shade_frames: Vec<Vec<MeshFrame<'s>>>,
+    pub shade_times: Vec<f32>,
     pub triangles: std::sync::Arc<[Triangle]>,
     /// First global vertex of each mesh.
     vertex_offset: Vec<u32>,
@@ -186,10 +189,10 @@ pub(crate) struct Prepared<'s> {
     /// The seed of every random number, and the samples per light with extent.
     pub seed: u32,
     pub light_samples: u32,
-    /// When lights move: every light at each world key, and at the shading moment
+    /// When lights move: every light at each world key, and at each shading moment
     /// (both empty when none moves: `lights` is right at every moment).
     light_keys: Vec<Vec<streak_shade::Light>>,
-    shade_lights: Vec<streak_shade::Light>,
+    shade_lights: Vec<Vec<streak_shade::Light>>,
     /// The scene's lights and its headlight, placed with the camera at the middle
     /// of the shutter (so the headlight follows the camera from frame to frame).
     pub lights: Vec<streak_shade::Light>,
@@ -247,12 +250,21 @@ impl<'s> Prepared<'s> {
         };
         let frames = frames_at(keys, false);
         let world_frames = frames_at(world_keys, true);
-        let shade_time = camera_time(options.shade_time.fraction());
-        let shade_frames = scene
-            .meshes
+        let shade_times: Vec<f32> = match options.shade_moments {
+            k if k > 1 && motion && options.shading == crate::ShadingMode::Undersampled => {
+                (0..k).map(|i| key_time(i, k)).collect()
+            }
+            _ => vec![options.shade_time.fraction()],
+        };
+        let shade_frames = shade_times
             .iter()
-            .zip(&tangents)
-            .map(|(m, t)| MeshFrame::new(m, t.clone(), &camera, scene.frame, shade_time))
+            .map(|&u| {
+                let time = camera_time(u);
+                let frame = |(m, t): (&'s streak_scene::Mesh, &Option<Arc<[Vec4]>>)| {
+                    MeshFrame::new(m, t.clone(), &camera, scene.frame, time)
+                };
+                scene.meshes.iter().zip(&tangents).map(frame).collect()
+            })
             .collect();
         let coverage = scene.meshes.iter().map(|m| crate::coverage::MeshCoverage::of(scene, m)).collect();
 
@@ -276,6 +288,7 @@ impl<'s> Prepared<'s> {
             world_frames,
             still: Vec::new(),
             shade_frames,
+            shade_times,
             triangles: triangles.into(),
             vertex_offset,
             linear: vec![false; scene.meshes.len()],
@@ -312,7 +325,7 @@ impl<'s> Prepared<'s> {
                 lights
             };
             prepared.light_keys = (0..world_keys).map(|k| place(camera_time(key_time(k, world_keys)))).collect();
-            prepared.shade_lights = place(shade_time);
+            prepared.shade_lights = prepared.shade_times.iter().map(|&u| place(camera_time(u))).collect();
         }
         if options.shading == crate::ShadingMode::Undersampled && options.cache == crate::CacheScope::Frame {
             prepared.number_edges();
@@ -376,7 +389,7 @@ impl<'s> Prepared<'s> {
             .triangles
             .iter()
             .map(|t| {
-                let f = &self.shade_frames[t.mesh as usize];
+                let f = &self.level_frames()[t.mesh as usize];
                 let smooth = self.scene.meshes[t.mesh as usize].normals.is_some();
                 let corners = t
                     .vertices
@@ -426,7 +439,7 @@ impl<'s> Prepared<'s> {
         for t in self.triangles.iter() {
             let m = t.mesh as usize;
             let Some(st) = st[m] else { continue };
-            let f = &self.shade_frames[m];
+            let f = &self.level_frames()[m];
             let p = t.vertices.map(|v| f.world_from_object.transform_point3(f.points.eval(v as usize)));
             let s = t.vertices.map(|v| st.get(v as usize).map_or(glam::Vec2::ZERO, |x| x.truncate()));
             let area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length();
@@ -552,6 +565,23 @@ impl<'s> Prepared<'s> {
         }
     }
 
+    /// The meshes at the shading moment that decides the undersampling levels and
+    /// texture footprints: the only one, or the middle one of several (the later
+    /// of the two middle ones for an even count).
+    pub fn level_frames(&self) -> &[MeshFrame<'s>] {
+        &self.shade_frames[self.shade_frames.len() / 2]
+    }
+
+    /// The shading moment of shutter fraction `u` for a node shaded at several: the
+    /// moment at or before `u` and the weight of the next one (0 with one moment).
+    pub fn shade_moment_at(&self, u: f32) -> (usize, f32) {
+        let count = self.shade_times.len();
+        if count < 2 {
+            return (0, 0.0);
+        }
+        segment_at(u, count)
+    }
+
     /// The world-space corners (and normals, tangents, eye) of triangle `tri` at
     /// shutter fraction `u`, lerped between the two world keys around `u`: the
     /// geometry shadow rays see at that moment.
@@ -578,7 +608,7 @@ impl<'s> Prepared<'s> {
         use std::borrow::Cow;
         match moment {
             _ if self.light_keys.is_empty() => Cow::Borrowed(&self.lights),
-            crate::shadow::Moment::Shade => Cow::Borrowed(&self.shade_lights),
+            crate::shadow::Moment::Shade(k) => Cow::Borrowed(&self.shade_lights[k]),
             crate::shadow::Moment::Time(u) => {
                 let segments = (self.light_keys.len() - 1) as f32;
                 if segments == 0.0 {

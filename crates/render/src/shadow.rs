@@ -16,8 +16,8 @@ use streak_trace::{Bvh, MotionTriangles, Ray};
 pub(crate) enum Moment {
     /// A sample's own time, as a shutter fraction (regular shading).
     Time(f32),
-    /// The undersampled shading moment.
-    Shade,
+    /// An undersampled shading moment (of [`Prepared::shade_times`]).
+    Shade(usize),
 }
 
 /// Shadow rays traced by one bucket, and the thread-seconds they took: one ray in
@@ -69,14 +69,17 @@ pub(crate) struct ShadowInputs<'a, 's> {
     /// Per mesh, its first global vertex.
     pub vertex_offset: Vec<u32>,
     pub world_frames: &'a [Vec<crate::prepare::MeshFrame<'s>>],
-    pub shade_frames: &'a [crate::prepare::MeshFrame<'s>],
+    /// `[moment][mesh]`, as [`Prepared::shade_frames`].
+    pub shade_frames: &'a [Vec<crate::prepare::MeshFrame<'s>>],
 }
 
-/// The hierarchy shadow rays use: over the shutter, for rays at their own times
-/// (regular shading), or at the undersampled shading moment.
+/// The hierarchies shadow rays use: one over the shutter, for rays at their own
+/// times (regular shading), or one per undersampled shading moment (an ordinary
+/// tight tree of the triangles at that moment: cheaper per ray than the motion
+/// tree at any time).
 #[derive(Debug)]
 pub(crate) struct ShadowBvh {
-    tree: Bvh,
+    trees: Vec<Bvh>,
     /// Rays start this far from the surface (along the normal and the ray), against
     /// self-intersection: a millionth of the scene's extent.
     pub epsilon: f32,
@@ -84,7 +87,7 @@ pub(crate) struct ShadowBvh {
 
 impl ShadowBvh {
     /// Builds what the shading mode needs: the motion hierarchy for regular shading,
-    /// the moment's for undersampled.
+    /// the moments' for undersampled.
     ///
     /// # Errors
     /// Geometry the hierarchy cannot hold (more than `streak_trace::MAX_TRIANGLES`).
@@ -112,29 +115,42 @@ impl ShadowBvh {
                 extent = (extent.0.min(*q), extent.1.max(*q));
             }
         };
-        let (keys, positions) = if regular {
+        let mut trees = Vec::new();
+        if regular {
             let keys = inputs.world_frames.first().map_or(1, Vec::len);
             let mut positions = Vec::with_capacity(keys * vertex_count);
             for k in 0..keys {
                 let frames: Vec<_> = inputs.world_frames.iter().map(|f| &f[k.min(f.len() - 1)]).collect();
                 positions_at(&frames, &mut positions);
             }
-            (keys, positions)
+            grow(&positions);
+            trees.push(Bvh::build(MotionTriangles::new(keys, vertex_count, positions, triangles)?));
         } else {
-            let mut positions = Vec::with_capacity(vertex_count);
-            let frames: Vec<_> = inputs.shade_frames.iter().collect();
-            positions_at(&frames, &mut positions);
-            (1, positions)
-        };
-        grow(&positions);
-        let tree = Bvh::build(MotionTriangles::new(keys, vertex_count, positions, triangles)?);
+            // The moments' trees side by side: each build has serial stretches
+            // (its top splits) that the others fill.
+            use rayon::prelude::*;
+            let moments: Vec<Vec<Vec3>> = inputs
+                .shade_frames
+                .iter()
+                .map(|moment| {
+                    let mut positions = Vec::with_capacity(vertex_count);
+                    positions_at(&moment.iter().collect::<Vec<_>>(), &mut positions);
+                    positions
+                })
+                .collect();
+            moments.iter().for_each(|p| grow(p));
+            trees = moments
+                .into_par_iter()
+                .map(|positions| MotionTriangles::new(1, vertex_count, positions, triangles.clone()).map(Bvh::build))
+                .collect::<Result<_, _>>()?;
+        }
         let size = if extent.0.x <= extent.1.x { (extent.1 - extent.0).max_element() } else { 0.0 };
-        Ok(Self { tree, epsilon: 1e-6 * size.max(1e-3) })
+        Ok(Self { trees, epsilon: 1e-6 * size.max(1e-3) })
     }
 
-    /// Bytes the hierarchy holds.
+    /// Bytes the hierarchies hold.
     pub fn bytes(&self) -> usize {
-        self.tree.bytes()
+        self.trees.iter().map(Bvh::bytes).sum()
     }
 }
 
@@ -161,11 +177,10 @@ impl streak_shade::Occlusion for ShadowQuery<'_, '_> {
 impl ShadowQuery<'_, '_> {
     fn trace(&self, origin: Vec3, direction: Vec3, distance: f32) -> bool {
         // A tree at one moment ignores the ray's time.
-        let time = match self.moment {
-            Moment::Time(u) => u,
-            Moment::Shade => 0.0,
+        let (tree, time) = match self.moment {
+            Moment::Time(u) => (&self.bvh.trees[0], u),
+            Moment::Shade(k) => (&self.bvh.trees[k], 0.0),
         };
-        let tree = &self.bvh.tree;
         let e = self.bvh.epsilon;
         let side = if self.normal.dot(direction) < 0.0 { -self.normal } else { self.normal };
         let ray = Ray::new(origin + side * e, direction, e, distance - e, time);

@@ -77,6 +77,9 @@ pub struct Stats {
     pub level_histogram: Vec<u64>,
     /// The undersampled shading cache: `frame`, `bucket`, or `none` (regular).
     pub cache: &'static str,
+    /// The moments undersampled nodes are shaded at (1 in regular mode and without
+    /// motion).
+    pub shade_moments: usize,
     pub seconds: Seconds,
     /// The process's peak resident set, filled in by the binary where the platform
     /// tells it (Linux: `VmHWM`).
@@ -107,6 +110,11 @@ impl Stats {
                 crate::ShadingMode::Undersampled => "undersampled",
             },
             level: options.level.get(),
+            shade_moments: if options.shading == crate::ShadingMode::Undersampled {
+                prepared.shade_times.len()
+            } else {
+                1
+            },
             shading_rate: options.shading_rate.filter(|_| options.shading == crate::ShadingMode::Undersampled),
             level_histogram: {
                 let mut h = vec![0u64; usize::from(streak_subdiv::MAX_LEVEL) + 1];

@@ -21,6 +21,8 @@ fn one_thread_and_many_give_identical_pixels() {
     ] {
         o.shading = shading;
         o.cache = cache;
+        // Undersampled at several moments as well: every moment's nodes.
+        o.shade_moments = if shading == ShadingMode::Undersampled { 3 } else { 1 };
         o.threads = Some(1);
         let one = run(&s, &o);
         for threads in [2, 3, 7] {

@@ -3,7 +3,7 @@
 mod common;
 use common::*;
 use glam::Vec3;
-use streak_render::{Level, ShadingMode};
+use streak_render::{CacheScope, Level, ShadingMode};
 use streak_scene::{Light, Material, PointSamples};
 
 fn lit_triangle() -> streak_scene::Scene {
@@ -133,6 +133,8 @@ fn invalid_options_are_errors_not_panics() {
         streak_render::RenderOptions { time_slices: 0, ..options(8, 8) },
         streak_render::RenderOptions { motion_tolerance: f32::NAN, ..options(8, 8) },
         streak_render::RenderOptions { threads: Some(0), ..options(8, 8) },
+        streak_render::RenderOptions { shade_moments: 0, ..options(8, 8) },
+        streak_render::RenderOptions { shade_moments: streak_render::MAX_SHADE_MOMENTS + 1, ..options(8, 8) },
         // A bucket of 4096 x 4096 pixels of 4096 samples: more than 32-bit sample
         // indices hold.
         streak_render::RenderOptions { bucket_size: 4096, spp: 4096, ..options(4096, 4096) },
@@ -192,4 +194,79 @@ fn a_highlight_fixed_in_space_stays_compact_in_regular_mode_and_is_dragged_under
     let undersampled = width(&run(&s, &o));
     assert!(regular <= 4, "regular: a compact highlight, {regular} px");
     assert!(undersampled >= regular + 12, "undersampled: dragged over the motion, {undersampled} px vs {regular}");
+    // Nodes shaded at several moments, each sample lerping the two around its time:
+    // the highlight stays about where regular shading puts it, with either cache
+    // (widened by the cross-fade between moments, 2.6 px of motion apart).
+    for cache in [CacheScope::Frame, CacheScope::Bucket] {
+        o.cache = cache;
+        o.shade_moments = 9;
+        let moments = width(&run(&s, &o));
+        assert!(
+            moments <= regular + 5 && 2 * moments <= undersampled,
+            "{cache:?}, 9 moments: {moments} px against regular's {regular} and one moment's {undersampled}"
+        );
+    }
+}
+
+/// A glossy card sliding under a small light.
+fn sliding_glossy_card() -> streak_scene::Scene {
+    let (p, t) = square(Vec3::ZERO, 2.0);
+    let mut card = mesh(PointSamples::fixed(p), t, 0);
+    card.world_from_object = translate_x(-0.6, 0.6);
+    let glossy =
+        Material { diffuse: Vec3::splat(0.3), specular: Vec3::splat(0.6), roughness: 0.2, ..Material::default() };
+    let light = Light::sphere(Vec3::new(0.5, 0.3, 2.5), 0.3, Vec3::ONE, 30.0, 0.0);
+    scene(vec![card], vec![glossy], vec![light])
+}
+
+#[test]
+fn more_shade_moments_come_closer_to_regular_shading() {
+    let s = sliding_glossy_card();
+    let mut o = options(64, 64);
+    o.spp = 16;
+    o.time_slices = 16;
+    o.light_samples = 4;
+    o.shading = ShadingMode::Regular;
+    let regular = run(&s, &o);
+    o.shading = ShadingMode::Undersampled;
+    let mut last = 0.0;
+    for moments in [1, 3, 9] {
+        o.shade_moments = moments;
+        let out = run(&s, &o);
+        // The same visibility samples, whatever the moments.
+        assert_eq!(out.stats.visible_samples, regular.stats.visible_samples);
+        let p = psnr(&regular, &out);
+        assert!(p > last + 1.0, "{moments} moments: {p:.2} dB against regular, after {last:.2}");
+        last = p;
+    }
+}
+
+#[test]
+fn shade_moments_change_nothing_without_motion() {
+    let s = sliding_glossy_card();
+    let mut o = options(48, 48);
+    o.motion = false;
+    let once = run(&s, &o);
+    o.shade_moments = 5;
+    let five = run(&s, &o);
+    assert!(once.film.rgba == five.film.rgba);
+    assert_eq!(once.stats.shading_samples, five.stats.shading_samples);
+}
+
+#[test]
+fn a_node_is_shaded_at_most_once_per_moment() {
+    // One still triangle in one bucket at level 1 (three nodes): with motion on and
+    // five moments, its nodes are shaded at each moment its samples' times fall
+    // between, and no more often.
+    let s = lit_triangle();
+    let mut o = options(64, 64);
+    o.bucket_size = 64;
+    o.level = Level::new(1).expect("valid level");
+    o.shading_rate = None;
+    for cache in [CacheScope::Frame, CacheScope::Bucket] {
+        o.cache = cache;
+        o.shade_moments = 5;
+        let out = run(&s, &o);
+        assert_eq!(out.stats.shading_samples, 3 * 5, "{cache:?}");
+    }
 }
