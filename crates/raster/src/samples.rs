@@ -542,9 +542,12 @@ impl SampleSet {
         slices: std::ops::Range<u32>,
     ) -> bool {
         let r = self.region;
-        if visibility.far.len() != r.area() || !(lo[0] <= hi[0] && lo[1] <= hi[1]) {
+        if !(lo[0] <= hi[0] && lo[1] <= hi[1]) {
             return false;
         }
+        // Before the first moving triangle the farthest depths are not kept (still
+        // triangles do not keep them): every pixel's samples are read.
+        let far = |p: usize| visibility.far.get(p).copied().unwrap_or(f32::INFINITY);
         let x0 = (lo[0].floor() as i32).max(r.x0);
         let y0 = (lo[1].floor() as i32).max(r.y0);
         let x1 = (hi[0].floor() as i32).min(r.x1 - 1);
@@ -556,7 +559,7 @@ impl SampleSet {
         (y0..=y1).all(|py| {
             (x0..=x1).all(|px| {
                 let p = self.pixel_index(px, py);
-                if visibility.far[p] <= near {
+                if far(p) <= near {
                     return true;
                 }
                 let base = p * (self.slices as usize + 1);

@@ -18,8 +18,7 @@ use streak_subdiv::Level;
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct BucketStats {
     pub triangles: u64,
-    pub instances: u64,
-    pub culled: u64,
+    pub tally: Tally,
     pub sample_tests: u64,
     pub visible_samples: u64,
     pub shading_samples: u64,
@@ -138,7 +137,7 @@ fn render_bucket(
     let clock = Instant::now();
     let (samples, visibility, tests) = (&s.samples, &mut s.visibility, &mut s.tests);
     let slices = &prepared.bin_slices[index];
-    let (instances, culled) = for_each_instance(prepared, candidates, slices, region, |local, step| {
+    let tally = for_each_instance(prepared, candidates, slices, region, |local, step| {
         match step {
             Step::Occluded { lo, hi, slices } => {
                 let near = lo.z * (1.0 - 1e-5);
@@ -150,8 +149,7 @@ fn render_bucket(
         }
         false
     });
-    stats.instances = instances;
-    stats.culled = culled;
+    stats.tally = tally;
     stats.seconds.geometry = clock.elapsed().as_secs_f64();
 
     // Shading: only visible samples (deferred).
@@ -436,21 +434,20 @@ type Piece = (u32, u32, Option<LinearVertex>);
 /// index, instance)`. Two consecutive candidates of one mesh that share an edge (the
 /// two triangles of a ribbon piece or of a triangulated quad) are handed over as one
 /// [`Instance::Pair`] over each run both have: the rasterizer then visits their
-/// pixels once. Returns (instances, culled), which count triangle instances.
+/// pixels once. Returns the [`Tally`] of triangle instances.
 pub(crate) fn for_each_instance(
     prepared: &Prepared<'_>,
     candidates: &[u32],
     slices: &[[u16; 2]],
     region: Rect,
     raster: impl FnMut(u32, Step<'_>) -> bool,
-) -> (u64, u64) {
+) -> Tally {
     let mut builder = Builder {
         prepared,
         region,
         ortho: prepared.projection.is_orthographic(),
         keys: prepared.keys(),
-        instances: 0,
-        culled: 0,
+        tally: Tally::default(),
         raster,
     };
     let triangle = |local: usize| prepared.triangles[candidates[local] as usize];
@@ -556,7 +553,7 @@ pub(crate) fn for_each_instance(
             }
         }
     }
-    (builder.instances, builder.culled)
+    builder.tally
 }
 
 /// The pieces at positions `at` of each corner's `pieces`.
@@ -572,9 +569,29 @@ struct Builder<'p, F> {
     /// Orthographic views interpolate depth and barycentrics affinely.
     ortho: bool,
     keys: u32,
-    instances: u64,
-    culled: u64,
+    tally: Tally,
     raster: F,
+}
+
+/// What [`for_each_instance`] made of a bucket's candidates, in triangle instances
+/// (a pair counts two).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) struct Tally {
+    /// Handed to the rasterizer.
+    pub instances: u64,
+    /// Skipped before being built: their run's box misses the bucket...
+    pub outside: u64,
+    /// ...or everything it reaches is already covered nearer.
+    pub hidden: u64,
+    /// Built, then dropped: degenerate (no area, or edges the setup refuses).
+    pub degenerate: u64,
+}
+
+impl Tally {
+    /// Every instance not handed to the rasterizer.
+    pub fn culled(&self) -> u64 {
+        self.outside + self.hidden + self.degenerate
+    }
 }
 
 impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
@@ -600,13 +617,22 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
     /// Whether the box `lo..hi` is culled: outside the region, or behind what the
     /// bucket already sees there (snapping moves corners by at most half a
     /// fixed-point step: a hundredth of a pixel covers it).
-    fn culls(&mut self, local: u32, lo: Vec3, hi: Vec3, (start, end): (u32, u32)) -> bool {
+    /// Counts `n` instances culled when it is.
+    fn culls(&mut self, local: u32, lo: Vec3, hi: Vec3, (start, end): (u32, u32), n: u64) -> bool {
+        if self.misses(lo, hi) {
+            self.tally.outside += n;
+            return true;
+        }
         let pad = Vec3::new(0.01, 0.01, 0.0);
         // One slice more either side: a sample's slice is its time times the slice
         // count, rounded, which may put a sample of this run's interval in the slice
         // beside it.
         let slices = [start.saturating_sub(1), end + 1];
-        self.misses(lo, hi) || (self.raster)(local, Step::Occluded { lo: lo - pad, hi: hi + pad, slices })
+        let hidden = (self.raster)(local, Step::Occluded { lo: lo - pad, hi: hi + pad, slices });
+        if hidden {
+            self.tally.hidden += n;
+        }
+        hidden
     }
 
     /// A triangle that does not move: one instance for the shutter.
@@ -621,12 +647,16 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
             return;
         };
         let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
+        if self.misses(lo, hi) {
+            self.tally.outside += 1;
+            return;
+        }
         match self.setup([a, b, c], corner_opacity(self.prepared, tri)) {
-            Some(setup) if !self.misses(lo, hi) => {
-                self.instances += 1;
+            Some(setup) => {
+                self.tally.instances += 1;
                 (self.raster)(local, Step::Raster(&Instance::Still(setup)));
             }
-            _ => self.culled += 1,
+            None => self.tally.degenerate += 1,
         }
     }
 
@@ -676,17 +706,16 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
             [Some(a), Some(b), Some(c)] => {
                 let ends = [a.at(t0), b.at(t0), c.at(t0), a.at(t1), b.at(t1), c.at(t1)];
                 let (lo, hi) = bounds(&ends);
-                if self.culls(local, lo, hi, (start, end)) {
-                    self.culled += 1;
+                if self.culls(local, lo, hi, (start, end), 1) {
                     return;
                 }
                 let m = self.moving(tri, [a, b, c], t0, t1);
                 match &m {
                     Some(m) => {
-                        self.instances += 1;
+                        self.tally.instances += 1;
                         (self.raster)(local, Step::Raster(&Instance::Moving(m)));
                     }
-                    None => self.culled += 1,
+                    None => self.tally.degenerate += 1,
                 }
             }
             // Partly outside the depth range (exact paths: runs of one slice):
@@ -696,12 +725,16 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
                 for k in start..end {
                     self.prepared.clipped_pieces(tri.mesh as usize, tri.vertices, k, |corners, m| {
                         let (lo, hi) = bounds(&corners);
+                        if self.misses(lo, hi) {
+                            self.tally.outside += 1;
+                            return;
+                        }
                         match self.setup(corners, opacity) {
-                            Some(setup) if !self.misses(lo, hi) => {
-                                self.instances += 1;
+                            Some(setup) => {
+                                self.tally.instances += 1;
                                 (self.raster)(local, Step::Raster(&Instance::Piece(k, setup, m)));
                             }
-                            _ => self.culled += 1,
+                            None => self.tally.degenerate += 1,
                         }
                     });
                 }
@@ -725,8 +758,7 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
         };
         let ends = [p, q, r, [d, e, f][fourth.min(2)]].map(|v| [v.at(t0), v.at(t1)]);
         let (lo, hi) = bounds(ends.as_flattened());
-        if self.culls(a, lo, hi, (start, end)) {
-            self.culled += 2;
+        if self.culls(a, lo, hi, (start, end), 2) {
             return;
         }
         let one = self.moving(ta, [p, q, r], t0, t1);
@@ -735,17 +767,17 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
         // bytes.
         match (&one, &other) {
             (Some(m), Some(n)) => {
-                self.instances += 2;
+                self.tally.instances += 2;
                 (self.raster)(a, Step::Raster(&Instance::Pair([m, n], b)));
             }
             _ => {
                 for (m, local) in [(&one, a), (&other, b)] {
                     match m {
                         Some(m) => {
-                            self.instances += 1;
+                            self.tally.instances += 1;
                             (self.raster)(local, Step::Raster(&Instance::Moving(m)));
                         }
-                        None => self.culled += 1,
+                        None => self.tally.degenerate += 1,
                     }
                 }
             }
@@ -1192,13 +1224,13 @@ mod tests {
         visibility.reset(samples.len());
         let mut tests = vec![0u32; region.area()];
         let candidates = &prepared.bins[index];
-        let (instances, _) = for_each_instance(prepared, candidates, slices, region, |local, step| {
+        let instances = for_each_instance(prepared, candidates, slices, region, |local, step| {
             if let Step::Raster(instance) = step {
                 rasterize(prepared, candidates, &samples, local, instance, &mut visibility, &mut tests);
             }
             false
         });
-        (visibility, instances)
+        (visibility, instances.instances)
     }
 
     #[test]

@@ -272,6 +272,10 @@ pub fn render(
 pub struct InstanceCounts {
     pub instances: u64,
     pub culled: u64,
+    /// Of `culled`: skipped as hidden before being built, and built, then dropped
+    /// as degenerate (the rest missed the bucket).
+    pub hidden: u64,
+    pub degenerate: u64,
 }
 
 /// Geometry construction alone, for benchmarks: prepares the frame (slices, paths,
@@ -288,7 +292,7 @@ pub fn build_instances(scene: &Scene, options: &RenderOptions) -> Result<Instanc
     let mut counts = InstanceCounts::default();
     for index in 0..prepared.grid.len() {
         let region = prepared.grid.bucket(index).rect.padded(options.filter.margin(), prepared.grid.image());
-        let (instances, culled) = bucket::for_each_instance(
+        let tally = bucket::for_each_instance(
             &prepared,
             &prepared.bins[index],
             &prepared.bin_slices[index],
@@ -298,8 +302,10 @@ pub fn build_instances(scene: &Scene, options: &RenderOptions) -> Result<Instanc
                 false
             },
         );
-        counts.instances += instances;
-        counts.culled += culled;
+        counts.instances += tally.instances;
+        counts.culled += tally.culled();
+        counts.hidden += tally.hidden;
+        counts.degenerate += tally.degenerate;
     }
     Ok(counts)
 }

@@ -48,9 +48,13 @@ pub struct Stats {
     /// Triangle instances set up (after culling): one per (triangle, bucket, linear
     /// run of slices).
     pub triangle_instances: u64,
-    /// Instances skipped because their bounds over their run miss the bucket, or
-    /// because everything those bounds reach is already covered nearer.
+    /// Instances not rasterized: skipped before being built because their bounds
+    /// over their run miss the bucket or because everything those bounds reach is
+    /// already covered nearer (`hidden_instances`), or built and then dropped as
+    /// degenerate (`degenerate_instances`).
     pub culled_instances: u64,
+    pub hidden_instances: u64,
+    pub degenerate_instances: u64,
     /// Instances that a renderer without motion-bounds binning would build:
     /// triangles x slices x buckets.
     pub unculled_instances: u64,
@@ -137,8 +141,10 @@ impl Stats {
         };
         for b in buckets {
             s.bucket_triangles += b.triangles;
-            s.triangle_instances += b.instances;
-            s.culled_instances += b.culled;
+            s.triangle_instances += b.tally.instances;
+            s.culled_instances += b.tally.culled();
+            s.hidden_instances += b.tally.hidden;
+            s.degenerate_instances += b.tally.degenerate;
             s.sample_tests += b.sample_tests;
             s.visible_samples += b.visible_samples;
             s.shading_samples += b.shading_samples;
