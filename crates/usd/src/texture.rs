@@ -160,9 +160,10 @@ pub(crate) fn srgb_to_linear(c: f32) -> f32 {
 }
 
 /// Where an asset path authored in the stage at `stage_file` points: openusd's
-/// resolved path when it has one, else the path as written, relative to the stage
-/// file's directory (the layer that authors it, for single-layer stages), or inside
-/// the stage's `.usdz` package.
+/// resolved path when it has one (value resolution anchors a relative path at the
+/// layer that authors it: a sublayer's or referenced layer's own directory), else
+/// the path as written, relative to the stage file's directory, or inside the
+/// stage's `.usdz` package (which openusd does not resolve into).
 pub(crate) fn resolve(stage_file: &Path, authored: &str, resolved: Option<&str>) -> PathBuf {
     if let Some(r) = resolved.filter(|r| !r.is_empty() && Path::new(r).exists()) {
         return PathBuf::from(r);

@@ -390,3 +390,45 @@ fn a_non_finite_opacity_threshold_is_an_error_naming_it() {
     let message = error.to_string();
     assert!(message.contains("/Looks/Card/Surface") && message.contains("inputs:opacityThreshold"), "{message}");
 }
+
+#[test]
+fn a_texture_resolves_relative_to_the_layer_that_authors_it() {
+    // The card and its material live in `assets/card.usda`, a sublayer of the root
+    // stage one directory up; its `@quadrants.png@` is `assets/quadrants.png`, and
+    // no such file sits beside the root layer.
+    let dir = Dir::new("authoring-layer");
+    let dir = &dir.0;
+    let assets = dir.0.join("assets");
+    std::fs::create_dir_all(&assets).expect("assets dir");
+    std::fs::rename(dir.0.join("quadrants.png"), assets.join("quadrants.png")).expect("move the image");
+    std::fs::write(assets.join("card.usda"), format!("#usda 1.0\n{}", quad(UNIT, ""))).expect("write card");
+    let root = dir.0.join("scene.usda");
+    std::fs::write(&root, format!("#usda 1.0\n(\n    subLayers = [@assets/card.usda@]\n)\n{CAMERA}")).expect("write");
+    assert!(!dir.0.join("quadrants.png").exists());
+    let Loaded { scene, report } = load(&root, &LoadOptions::default()).unwrap_or_else(|e| panic!("loads: {e}"));
+    assert!(report.warnings.iter().all(|w| !w.contains("quadrants")), "{:?}", report.warnings);
+    assert_quadrants(quadrants(&render_rgb(&scene)), [BLUE, Vec3::ONE, GREEN, RED], "texture of a sublayer");
+}
+
+#[test]
+fn a_texture_inside_a_usdz_package_is_read_from_it() {
+    // A package holding the stage (first, as USDZ asks) and its texture; nothing is
+    // extracted beside it.
+    let dir = Dir::new("usdz");
+    let png = std::fs::read(dir.0.0.join("quadrants.png")).expect("the image");
+    let stage = format!("#usda 1.0\n{CAMERA}\n{}", quad(UNIT, ""));
+    let package = dir.0.0.join("card.usdz");
+    {
+        let mut zip = zip::ZipWriter::new(std::fs::File::create(&package).expect("create the package"));
+        let stored = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
+        for (name, bytes) in [("card.usda", stage.as_bytes()), ("quadrants.png", &png[..])] {
+            zip.start_file(name, stored).expect("an entry");
+            std::io::Write::write_all(&mut zip, bytes).expect("its bytes");
+        }
+        zip.finish().expect("the package");
+    }
+    std::fs::remove_file(dir.0.0.join("quadrants.png")).expect("only the packaged image is left");
+    let Loaded { scene, report } = load(&package, &LoadOptions::default()).unwrap_or_else(|e| panic!("loads: {e}"));
+    assert!(report.warnings.iter().all(|w| !w.contains("quadrants")), "{:?}", report.warnings);
+    assert_quadrants(quadrants(&render_rgb(&scene)), [BLUE, Vec3::ONE, GREEN, RED], "texture in the package");
+}
