@@ -75,8 +75,8 @@ pub struct RenderArgs {
     /// When undersampled shading happens: open, center, close or a shutter fraction.
     #[arg(long, default_value = "center", value_parser = parse_shade_time)]
     pub(crate) shade_time: ShadeTime,
-    /// Undersampled: shade each node at this many moments spread evenly from shutter
-    /// open to close (only those its samples' times fall between), each sample
+    /// Undersampled: shade each node at this many moments, the middles of as many
+    /// equal parts of the shutter (only those its samples' times fall between), each sample
     /// lerping the two around its time; 1 shades once, at `--shade-time`. More
     /// moments keep highlights and self-shadows of moving, turning surfaces where
     /// regular shading puts them, at up to that many times the nodes' shading.

@@ -17,7 +17,7 @@
 //!   [`CacheScope::Bucket`] keeps the published per-bucket cache. Each triangle's
 //!   level follows a shading rate ([`RenderOptions::shading_rate`], `--level auto`) or
 //!   is fixed ([`RenderOptions::level`]). With [`RenderOptions::shade_moments`]
-//!   `K > 1` a node is shaded at `K` moments from shutter open to close (lazily:
+//!   `K > 1` a node is shaded at `K` moments across the shutter (lazily:
 //!   only the moments its samples' times fall between), and a sample lerps the two
 //!   around its time after the barycentric lookup.
 //!
@@ -139,9 +139,9 @@ pub struct RenderOptions {
     pub cache: CacheScope,
     pub shade_time: ShadeTime,
     /// Undersampled: the moments each node is shaded at. 1 shades once, at
-    /// `shade_time`; `K > 1` shades at `K` moments spread evenly from shutter open
-    /// to close, and each sample takes the colour lerped between the two moments
-    /// around its time (a highlight fixed in space then stays put, as in regular
+    /// `shade_time`; `K > 1` shades at the middles of `K` equal parts of the
+    /// shutter, and each sample takes the colour lerped between the two moments
+    /// around its time (the nearest one's before the first and after the last) (a highlight fixed in space then stays put, as in regular
     /// shading, instead of being dragged along the motion).
     pub shade_moments: u32,
     /// False renders every prim at the frame time.

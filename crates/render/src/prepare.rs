@@ -251,8 +251,12 @@ impl<'s> Prepared<'s> {
         let frames = frames_at(keys, false);
         let world_frames = frames_at(world_keys, true);
         let shade_times: Vec<f32> = match options.shade_moments {
+            // The middles of `k` equal parts of the shutter: a sample is never
+            // farther than half a part from a moment. (Moments at open and close
+            // instead, a part apart: 30.91 dB against 31.81 at k = 2 and 32.07
+            // against 32.45 at 3 on `fur_ball_lit`.)
             k if k > 1 && motion && options.shading == crate::ShadingMode::Undersampled => {
-                (0..k).map(|i| key_time(i, k)).collect()
+                (0..k).map(|i| (i as f32 + 0.5) / k as f32).collect()
             }
             _ => vec![options.shade_time.fraction()],
         };
@@ -572,14 +576,18 @@ impl<'s> Prepared<'s> {
         &self.shade_frames[self.shade_frames.len() / 2]
     }
 
-    /// The shading moment of shutter fraction `u` for a node shaded at several: the
-    /// moment at or before `u` and the weight of the next one (0 with one moment).
+    /// The shading moments around shutter fraction `u` for a node shaded at several:
+    /// the one at or before `u` (the first before the first) and the weight of the
+    /// next (0 with one moment; clamped to 0 and 1 before the first and after the
+    /// last: there the nearest moment's colour holds).
     pub fn shade_moment_at(&self, u: f32) -> (usize, f32) {
         let count = self.shade_times.len();
         if count < 2 {
             return (0, 0.0);
         }
-        segment_at(u, count)
+        let f = u.clamp(0.0, 1.0) * count as f32 - 0.5;
+        let j = (f.max(0.0) as usize).min(count - 2);
+        (j, (f - j as f32).clamp(0.0, 1.0))
     }
 
     /// The world-space corners (and normals, tangents, eye) of triangle `tri` at
