@@ -84,7 +84,8 @@
 //!   camera in namespace order, else `None` (the renderer frames the scene). A
 //!   camera whose world transform is not finite or singular (a zero scale, its own or
 //!   an ancestor's) at the frame or anywhere in its shutter is an error naming it.
-//! - **Lights**: every UsdLux light: `DistantLight` (`angle`), `SphereLight`,
+//! - **Lights**: every UsdLux light that emits by itself (GeometryLight, PortalLight
+//!   and plugin lights are warned about): `DistantLight` (`angle`), `SphereLight`,
 //!   `RectLight` (`width`, `height`, `texture:file` over its face), `DiskLight`,
 //!   `CylinderLight` and `DomeLight` (`texture:file` in lat-long), with
 //!   `inputs:intensity`,

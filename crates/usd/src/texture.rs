@@ -6,7 +6,6 @@
 //! values as they are, and `auto` means sRGB for 8-bit images and raw for 16-bit
 //! and float ones (EXR, HDR are linear).
 
-use glam::Vec3;
 use std::path::{Path, PathBuf};
 use streak_shade::texture::Image;
 
@@ -32,12 +31,10 @@ pub(crate) fn load_rgba(path: &Path, space: ColorSpace) -> Result<Rgba, String> 
     let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     let packaged = if path.exists() { None } else { read_packaged(path)? };
     if ext == "exr" {
-        let image = match &packaged {
-            Some(bytes) => exr_from(std::io::Cursor::new(bytes))?,
-            None => load_exr(path)?,
+        return match &packaged {
+            Some(bytes) => exr_from(std::io::Cursor::new(bytes)),
+            None => exr_from(std::io::BufReader::new(std::fs::File::open(path).map_err(|e| e.to_string())?)),
         };
-        let texels = image.texels.iter().map(|c| c.extend(1.0)).collect();
-        return Ok(Rgba { width: image.width, height: image.height, texels });
     }
     let reader = match &packaged {
         Some(bytes) => image::ImageReader::new(std::io::Cursor::new(bytes.as_slice()))
@@ -74,30 +71,13 @@ pub(crate) fn load_rgba(path: &Path, space: ColorSpace) -> Result<Rgba, String> 
     Ok(Rgba { width, height, texels })
 }
 
-/// Reads `path` into linear RGB, or says why not (one line, without the path).
+/// Reads `path` (or the file of that name inside a `.usdz` package) into linear
+/// RGB, colours decoded as [`ColorSpace::Auto`] says, or says why not (one line,
+/// without the path): the images lights read.
 pub(crate) fn load(path: &Path) -> Result<Image, String> {
-    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
-    if ext == "exr" {
-        return load_exr(path);
-    }
-    let decoded = image::ImageReader::open(path)
-        .map_err(|e| e.to_string())?
-        .with_guessed_format()
-        .map_err(|e| e.to_string())?
-        .decode()
-        .map_err(|e| e.to_string())?;
-    let (w, h) = (decoded.width(), decoded.height());
-    let srgb = matches!(
-        decoded,
-        image::DynamicImage::ImageLuma8(_)
-            | image::DynamicImage::ImageLumaA8(_)
-            | image::DynamicImage::ImageRgb8(_)
-            | image::DynamicImage::ImageRgba8(_)
-    );
-    let rgb = decoded.into_rgb32f();
-    let decode = |c: f32| if srgb { srgb_to_linear(c) } else { c };
-    let texels = rgb.pixels().map(|p| Vec3::new(decode(p[0]), decode(p[1]), decode(p[2]))).collect();
-    Image::new(w, h, texels).ok_or_else(|| "an empty image".to_owned())
+    let rgba = load_rgba(path, ColorSpace::Auto)?;
+    Image::new(rgba.width, rgba.height, rgba.texels.iter().map(|t| t.truncate()).collect())
+        .ok_or_else(|| "an empty image".to_owned())
 }
 
 /// A file inside a `.usdz` package: `path` is the package's path joined with the
@@ -129,19 +109,17 @@ fn read_packaged(path: &Path) -> Result<Option<Vec<u8>>, String> {
     Ok(None)
 }
 
-fn load_exr(path: &Path) -> Result<streak_shade::texture::Image, String> {
-    exr_from(std::io::BufReader::new(std::fs::File::open(path).map_err(|e| e.to_string())?))
-}
-
-fn exr_from(reader: impl std::io::Read + std::io::Seek + Send) -> Result<streak_shade::texture::Image, String> {
+/// An EXR's first valid layer at its largest resolution, as linear RGBA (alpha 1
+/// where it has no `A` channel).
+fn exr_from(reader: impl std::io::Read + std::io::Seek + Send) -> Result<Rgba, String> {
     use exr::prelude::*;
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
         .rgba_channels(
-            |resolution, _| (resolution.width(), vec![Vec3::ZERO; resolution.area()]),
-            |(w, texels): &mut (usize, Vec<Vec3>), position, (r, g, b, _a): (f32, f32, f32, f32)| {
-                texels[position.y() * *w + position.x()] = Vec3::new(r, g, b);
+            |resolution, _| (resolution.width(), vec![glam::Vec4::ZERO; resolution.area()]),
+            |(w, texels): &mut (usize, Vec<glam::Vec4>), position, (r, g, b, a): (f32, f32, f32, f32)| {
+                texels[position.y() * *w + position.x()] = glam::Vec4::new(r, g, b, a);
             },
         )
         .first_valid_layer()
@@ -150,8 +128,10 @@ fn exr_from(reader: impl std::io::Read + std::io::Seek + Send) -> Result<streak_
         .map_err(|e| e.to_string())?;
     let size = image.layer_data.size;
     let (_, texels) = image.layer_data.channel_data.pixels;
-    streak_shade::texture::Image::new(size.width() as u32, size.height() as u32, texels)
-        .ok_or_else(|| "an empty image".to_owned())
+    if size.width() == 0 || size.height() == 0 {
+        return Err("an empty image".to_owned());
+    }
+    Ok(Rgba { width: size.width() as u32, height: size.height() as u32, texels })
 }
 
 /// The sRGB transfer function, decoded.

@@ -321,3 +321,63 @@ def RectLight "Lost" { asset inputs:texture:file = @nothere.png@ }"#,
     assert!(matches!(&scene.lights[1], Light::Rect { map: None, .. }));
     assert!(report.warnings.iter().any(|w| w.contains("/Lost") && w.contains("nothere.png")), "{:?}", report.warnings);
 }
+
+#[test]
+fn unauthored_light_inputs_take_the_schema_fallbacks_and_shadow_enable_is_read() {
+    let dir = TempDir::new("light-fallbacks");
+    let path = dir.stage(
+        "fallbacks.usda",
+        "",
+        r#"def DistantLight "Sun" {}
+def SphereLight "Bulb" {}
+def SphereLight "NoShadow" { bool inputs:shadow:enable = 0 }"#,
+    );
+    let Loaded { scene, .. } = open(&path);
+    // UsdLuxDistantLight: intensity 50000, angle 0.53 degrees; UsdLuxLightAPI: colour
+    // white, exposure 0; UsdLuxShadowAPI: shadows on.
+    let Light::Distant { radiance, half_angle, shadows, direction } = scene.lights[0] else {
+        panic!("{:?}", scene.lights[0])
+    };
+    assert_eq!(radiance, Vec3::splat(50_000.0));
+    assert!((half_angle - 0.265f32.to_radians()).abs() < 1e-6, "{half_angle}");
+    assert!(shadows);
+    assert_eq!(direction, Vec3::NEG_Z);
+    // Every other light's intensity falls back to 1, a sphere's radius to 0.5.
+    let Light::Sphere { radiance, radius, shadows, .. } = scene.lights[1] else { panic!("{:?}", scene.lights[1]) };
+    assert_eq!((radiance, radius, shadows), (Vec3::ONE, 0.5, true));
+    let Light::Sphere { shadows, .. } = scene.lights[2] else { panic!("{:?}", scene.lights[2]) };
+    assert!(!shadows, "inputs:shadow:enable = 0");
+}
+
+#[test]
+fn a_dome_map_inside_a_usdz_package_is_read_from_it() {
+    let dir = TempDir::new("dome-usdz");
+    let (w, h) = (16u32, 8u32);
+    let pixels: Vec<u8> = (0..w * h).flat_map(|i| if i / w < h / 2 { [255u8; 3] } else { [0u8; 3] }).collect();
+    let mut png = Vec::new();
+    image::write_buffer_with_format(
+        &mut std::io::Cursor::new(&mut png),
+        &pixels,
+        w,
+        h,
+        image::ColorType::Rgb8,
+        image::ImageFormat::Png,
+    )
+    .expect("encode the map");
+    let stage = "#usda 1.0\ndef DomeLight \"Sky\" { asset inputs:texture:file = @maps/sky.png@ }\n";
+    let package = dir.0.join("sky.usdz");
+    {
+        let mut zip = zip::ZipWriter::new(std::fs::File::create(&package).expect("create the package"));
+        let stored = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
+        for (name, bytes) in [("sky.usda", stage.as_bytes()), ("maps/sky.png", &png[..])] {
+            zip.start_file(name, stored).expect("an entry");
+            std::io::Write::write_all(&mut zip, bytes).expect("its bytes");
+        }
+        zip.finish().expect("the package");
+    }
+    let Loaded { scene, report } = open(&package);
+    assert!(report.warnings.iter().all(|w| !w.contains("sky.png")), "{:?}", report.warnings);
+    let Light::Dome { map: Some(map), .. } = &scene.lights[0] else { panic!("{:?}", scene.lights[0]) };
+    assert_eq!(map.eval(Vec3::Y), Vec3::ONE);
+    assert_eq!(map.eval(Vec3::NEG_Y), Vec3::ZERO);
+}

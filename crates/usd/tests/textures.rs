@@ -432,3 +432,77 @@ fn a_texture_inside_a_usdz_package_is_read_from_it() {
     assert!(report.warnings.iter().all(|w| !w.contains("quadrants")), "{:?}", report.warnings);
     assert_quadrants(quadrants(&render_rgb(&scene)), [BLUE, Vec3::ONE, GREEN, RED], "texture in the package");
 }
+
+const CLAMP: &str = "token inputs:wrapS = \"clamp\"\n            token inputs:wrapT = \"clamp\"";
+
+#[test]
+fn formats_and_colour_spaces_decode_to_linear_values() {
+    // One grey image per format, filling the card: what the headlight shows is the
+    // texture's linear value.
+    let dir = Dir::new("formats");
+    let d = &dir.0.0;
+    image::save_buffer(d.join("grey8.png"), &[128u8; 12], 2, 2, image::ColorType::Rgb8).expect("png8");
+    let sixteen: Vec<u8> = [32768u16; 12].iter().flat_map(|v| v.to_ne_bytes()).collect();
+    image::save_buffer(d.join("grey16.png"), &sixteen, 2, 2, image::ColorType::Rgb16).expect("png16");
+    let jpeg = image::RgbImage::from_pixel(8, 8, image::Rgb([128, 128, 128]));
+    jpeg.save(d.join("grey.jpg")).expect("jpeg");
+    exr::prelude::write_rgba_file(d.join("grey.exr"), 2, 2, |_, _| (0.5f32, 0.5f32, 0.5f32, 0.25f32)).expect("exr");
+    let srgb_half = {
+        let c: f32 = 128.0 / 255.0;
+        ((c + 0.055) / 1.055).powf(2.4)
+    };
+    for (file, space, want, tolerance) in [
+        ("grey8.png", "auto", srgb_half, 2e-3),
+        ("grey8.png", "raw", 128.0 / 255.0, 2e-3),
+        ("grey8.png", "sRGB", srgb_half, 2e-3),
+        ("grey16.png", "auto", 32768.0 / 65535.0, 2e-3),
+        ("grey16.png", "sRGB", 0.2140, 2e-3),
+        ("grey.jpg", "auto", srgb_half, 0.01),
+        ("grey.exr", "auto", 0.5, 1e-4),
+        // Float files are linear whatever the node says.
+        ("grey.exr", "sRGB", 0.5, 1e-4),
+    ] {
+        // Clamped: a 2 x 2 image's lookups near the card's edges would otherwise
+        // blend in the black beyond it.
+        let texture = format!("token inputs:sourceColorSpace = \"{space}\"\n{CLAMP}");
+        let surface = "color3f inputs:diffuseColor.connect = </Looks/Card/Texture.outputs:rgb>";
+        let Loaded { scene, report } = dir.0.load(&card(UNIT, surface, file, &texture));
+        assert!(report.warnings.iter().all(|w| !w.contains("Texture")), "{file} {space}: {:?}", report.warnings);
+        for (k, q) in quadrants(&render_rgb(&scene)).into_iter().enumerate() {
+            assert!(
+                (q - Vec3::splat(want)).abs().max_element() < tolerance,
+                "{file} {space}, quadrant {k}: {q} vs {want}"
+            );
+        }
+    }
+}
+
+#[test]
+fn single_channel_outputs_and_an_exr_alpha_feed_float_inputs() {
+    // Opacity read from one channel at a time: its mean is the card's coverage. An
+    // 8-bit file's colour channels are decoded from sRGB, its alpha never; an EXR's
+    // alpha is its `A` channel.
+    let dir = Dir::new("channels");
+    let d = &dir.0.0;
+    image::save_buffer(d.join("rgba.png"), &[255u8, 128, 0, 64].repeat(4), 2, 2, image::ColorType::Rgba8).expect("png");
+    exr::prelude::write_rgba_file(d.join("alpha.exr"), 2, 2, |_, _| (1.0f32, 1.0f32, 1.0f32, 0.25f32)).expect("exr");
+    let srgb_half = {
+        let c: f32 = 128.0 / 255.0;
+        ((c + 0.055) / 1.055).powf(2.4)
+    };
+    let all = (W * H) as f32;
+    for (file, output, want) in [
+        ("rgba.png", "r", 1.0),
+        ("rgba.png", "g", srgb_half),
+        ("rgba.png", "b", 0.0),
+        ("rgba.png", "a", 64.0 / 255.0),
+        ("alpha.exr", "a", 0.25),
+    ] {
+        let surface = format!("float inputs:opacity.connect = </Looks/Card/Texture.outputs:{output}>");
+        let texture = format!("float outputs:{output}\n{CLAMP}");
+        let Loaded { scene, report } = dir.0.load(&card(UNIT, &surface, file, &texture));
+        assert!(report.warnings.iter().all(|w| !w.contains("Texture")), "{file} {output}: {:?}", report.warnings);
+        let (covered, _) = coverage(&scene);
+        assert!((covered / all - want).abs() < 0.03, "{file} outputs:{output}: coverage {} vs {want}", covered / all);
+    }
+}
