@@ -364,7 +364,6 @@ impl Inputs<'_> {
                 // The value authored on the connected input itself, else the
                 // shader's `inputs:fallback` (UsdUVTexture, UsdPrimvarReader_*).
                 let authored = attr.at(self.frame)?;
-                let own = authored.clone();
                 let fallback = match authored {
                     Some(v) => Some(v),
                     None => Attr::new(self.ctx, &source_prim, &source_path, "inputs:fallback").at(self.frame)?,
@@ -388,7 +387,7 @@ impl Inputs<'_> {
                 }
                 if id == "UsdUVTexture"
                     && let Some(texture) =
-                        self.uv_texture(&source_prim, &source_path, source.split_property().map(|(_, n)| n), own)?
+                        self.uv_texture(&source_prim, &source_path, source.split_property().map(|(_, n)| n))?
                 {
                     return Ok(texture);
                 }
@@ -564,13 +563,7 @@ impl Inputs<'_> {
 
     /// A UsdUVTexture at `prim` read through `output` (`outputs:rgb`, `r`, ...), or
     /// `None` when it cannot be used (a warning says why, and the caller falls back).
-    fn uv_texture(
-        &self,
-        prim: &Prim,
-        path: &str,
-        output: Option<&str>,
-        own: Option<Value>,
-    ) -> Result<Option<Source>, crate::UsdError> {
+    fn uv_texture(&self, prim: &Prim, path: &str, output: Option<&str>) -> Result<Option<Source>, crate::UsdError> {
         let attr = |name: &str| Attr::new(self.ctx, prim, path, name.to_owned()).at(self.frame);
         let token = |name: &str| -> Result<Option<String>, crate::UsdError> {
             Ok(attr(name)?.as_ref().and_then(values::token).map(str::to_owned))
@@ -590,15 +583,11 @@ impl Inputs<'_> {
         use crate::defaults::uv_texture as fallback;
         let scale = vec4("inputs:scale", fallback::SCALE)?;
         let bias = vec4("inputs:bias", fallback::BIAS)?;
-        // Where the texture cannot be read: the value authored on the connected input
-        // itself, else the texture's `inputs:fallback`.
-        let fallback_value = match own.as_ref().and_then(values::vec4_rgb) {
-            Some(c) if c.is_finite() => c.as_vec3().extend(1.0),
-            _ => match own.as_ref().and_then(values::scalar) {
-                Some(x) if x.is_finite() => glam::Vec4::splat(x as f32),
-                _ => vec4("inputs:fallback", fallback::FALLBACK)?,
-            },
-        };
+        // Where the texture cannot be read: the node's `inputs:fallback` (its schema
+        // fallback, (0, 0, 0, 1), when unauthored), as Hydra's texture nodes do; the
+        // value authored on the connected input is not read, a connection
+        // overriding it.
+        let fallback_value = vec4("inputs:fallback", fallback::FALLBACK)?;
         let wrap = |name: &str| -> Result<Wrap, crate::UsdError> {
             Ok(match token(name)?.as_deref().unwrap_or(fallback::WRAP) {
                 "clamp" => Wrap::Clamp,

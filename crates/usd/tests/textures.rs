@@ -132,6 +132,14 @@ fn scale_bias_transform2d_and_the_fallback() {
     assert!(report.warnings.iter().any(|w| w.contains("missing.png")), "{:?}", report.warnings);
     let got = quadrants(&render_rgb(&scene));
     assert_quadrants(got, [Vec3::new(0.3, 0.6, 0.9); 4], "fallback");
+    // The node's fallback, not the value authored on the input it feeds; and the
+    // schema's (0, 0, 0, 1) where the node authors none.
+    for (node, want) in [("float4 inputs:fallback = (0.3, 0.6, 0.9, 1)", Vec3::new(0.3, 0.6, 0.9)), ("", Vec3::ZERO)] {
+        let surface = "color3f inputs:diffuseColor = (1, 0, 1)\n            \
+                       color3f inputs:diffuseColor.connect = </Looks/Card/Texture.outputs:rgb>";
+        let Loaded { scene, .. } = dir.0.load(&card(UNIT, surface, "missing.png", node));
+        assert_quadrants(quadrants(&render_rgb(&scene)), [want; 4], &format!("fallback with {node:?}"));
+    }
 }
 
 #[test]
