@@ -279,6 +279,10 @@ fn stats_match_independent_counts() {
         // more than once per triangle, slice and bucket.
         let instances = uint(&s, "triangle_instances");
         assert!((buckets..=2 * slices * buckets).contains(&instances), "{mode}: {instances} instances");
+        // The wall does not move: one instance per (triangle, bucket) it is binned
+        // to, whatever the slices, and nothing culled.
+        assert_eq!(instances, uint(&s, "bucket_triangles"), "{mode}: a still triangle is one instance per bucket");
+        assert_eq!((uint(&s, "culled_instances"), uint(&s, "hidden_instances")), (0, 0), "{mode}");
 
         let image = Exr::read(&dir.join(&exr));
         assert_eq!((image.width as u64, image.height as u64), (w, h));
@@ -307,6 +311,14 @@ fn stats_match_independent_counts() {
         let (load, prepare, render_s, total) = (second("load"), second("prepare"), second("render"), second("total"));
         assert!(total >= render_s && total >= load && total >= prepare, "{seconds}");
         assert!(total < 60.0, "{seconds}");
+        // The bucket loop's thread-seconds: every phase ran, and together they fit in
+        // the render's wall-clock time on the machine's threads (no shadow-casting
+        // light: no rays).
+        let phases = ["geometry", "shading", "rays", "filter"].map(second);
+        assert!(phases[0] > 0.0 && phases[1] > 0.0 && phases[3] > 0.0, "{seconds}");
+        assert_eq!(uint(&s, "shadow_rays") == 0, phases[2] == 0.0, "{seconds}");
+        let threads = std::thread::available_parallelism().map_or(1, std::num::NonZero::get) as f64;
+        assert!(phases.iter().sum::<f64>() <= threads * render_s * 1.05 + 1e-3, "{seconds}");
     }
 
     // The triangle fixture: the visible samples lie between the samples of the pixels
@@ -416,6 +428,25 @@ fn shade_moments_move_undersampled_shading_towards_regular() {
     assert_eq!((uint(&s1, "shade_moments"), uint(&s3, "shade_moments")), (1, 3));
     assert!(uint(&s3, "shading_samples") > uint(&s1, "shading_samples"));
     assert_eq!(uint(&s3, "visible_samples"), uint(&s1, "visible_samples"));
+}
+
+#[test]
+fn the_chiang_hair_bsdf_renders_the_fur() {
+    // `--hair chiang` lights the fixture's hair with the R, TT and TRT lobes: the
+    // same coverage as Kajiya-Kay's, finite colours, a different image.
+    let dir = TempDir::new("chiang");
+    let scene = fixture("fur.usdc");
+    for (name, hair) in [("kk", "kajiya-kay"), ("chiang", "chiang")] {
+        let args = ["--res", "80x60", "--spp", "4", "--hair", hair];
+        assert_success(&render(&dir, Some(&scene), &format!("{name}.exr"), &args));
+    }
+    let (kk, chiang) = (Exr::read(&dir.join("kk.exr")), Exr::read(&dir.join("chiang.exr")));
+    assert!(kk.bits(&["A", "Z"]) == chiang.bits(&["A", "Z"]), "the hair shader changed visibility");
+    let rgb = |e: &Exr| ["R", "G", "B"].map(|c| e.channel(c).to_vec()).concat();
+    let (a, b) = (rgb(&kk), rgb(&chiang));
+    assert!(b.iter().all(|v| v.is_finite() && *v >= 0.0), "a Chiang colour is negative or not finite");
+    assert!(a != b, "--hair chiang rendered Kajiya-Kay's image");
+    assert!(b.iter().sum::<f32>() > 0.0, "Chiang hair is black");
 }
 
 #[test]

@@ -142,12 +142,10 @@ fn scale_bias_transform2d_and_the_fallback() {
     }
 }
 
-#[test]
-fn a_transform2d_moves_the_texture() {
-    let dir = Dir::new("transform2d");
+/// The quad whose texture reads `st` through a UsdTransform2d with `inputs`
+/// (repeat wrap).
+fn transformed(dir: &Dir, inputs: &str) -> Loaded {
     let file = dir.0.0.join("scene.usda");
-    // The primvar reader through a UsdTransform2d translating st by half the image in
-    // s: the quadrants swap left and right (repeat wrap).
     let text = format!("#usda 1.0\n{CAMERA}\n{}", quad(UNIT, "token inputs:wrapS = \"repeat\"\n            token inputs:wrapT = \"repeat\""))
         .replace(
             "float2 inputs:st.connect = </Looks/Card/St.outputs:result>",
@@ -155,12 +153,30 @@ fn a_transform2d_moves_the_texture() {
         )
         .replace(
             "        def Shader \"St\" {",
-            "        def Shader \"Move\" {\n            uniform token info:id = \"UsdTransform2d\"\n            float2 inputs:in.connect = </Looks/Card/St.outputs:result>\n            float2 inputs:translation = (0.5, 0)\n            float2 outputs:result\n        }\n        def Shader \"St\" {",
+            &format!("        def Shader \"Move\" {{\n            uniform token info:id = \"UsdTransform2d\"\n            float2 inputs:in.connect = </Looks/Card/St.outputs:result>\n            {inputs}\n            float2 outputs:result\n        }}\n        def Shader \"St\" {{"),
         );
     std::fs::write(&file, text).expect("write");
-    let Loaded { scene, report } = load(&file, &LoadOptions::default()).expect("loads");
-    assert!(report.warnings.iter().all(|w| !w.contains("Transform2d")), "{:?}", report.warnings);
+    let loaded = load(&file, &LoadOptions::default()).expect("loads");
+    assert!(loaded.report.warnings.iter().all(|w| !w.contains("Transform2d")), "{:?}", loaded.report.warnings);
+    loaded
+}
+
+#[test]
+fn a_transform2d_moves_the_texture() {
+    let dir = Dir::new("transform2d");
+    // Translating st by half the image in s: the quadrants swap left and right.
+    let Loaded { scene, .. } = transformed(&dir, "float2 inputs:translation = (0.5, 0)");
     assert_quadrants(quadrants(&render_rgb(&scene)), [Vec3::ONE, BLUE, RED, GREEN], "translated by half");
+    // Scale, then rotation (degrees, counter-clockwise), then translation, as the
+    // schema orders them: s halved and a quarter turn put the card's lower half on
+    // the image's right column's lower texels and its upper half on the left
+    // column's: (s, t) -> (0.5 s, t) -> (-t, 0.5 s), repeated.
+    let Loaded { scene, .. } =
+        transformed(&dir, "float2 inputs:scale = (0.5, 1)\n            float inputs:rotation = 90");
+    assert_quadrants(quadrants(&render_rgb(&scene)), [Vec3::ONE, Vec3::ONE, BLUE, BLUE], "scaled, then turned");
+    // A half turn: the image upside down and mirrored.
+    let Loaded { scene, .. } = transformed(&dir, "float inputs:rotation = 180");
+    assert_quadrants(quadrants(&render_rgb(&scene)), [GREEN, RED, BLUE, Vec3::ONE], "half a turn");
 }
 
 /// The card as a 2 x 2 grid of quads under `scheme`, with `st` faceVarying through
