@@ -353,3 +353,49 @@ def Material "Glass" {
     let Loaded { scene, .. } = dir.load(&format!("{back}{opaque}"));
     assert!(scene.meshes.iter().all(|m| m.inputs.iter().all(|i| i.input != Input::Opacity)));
 }
+
+#[test]
+fn preview_surface_workflow_inputs_are_read_from_the_stage() {
+    // `metallic`, `ior`, `clearcoat`, `clearcoatRoughness` and `useSpecularWorkflow`
+    // as the loader turns them into a material.
+    let dir = Dir::new("workflows");
+    let material = |inputs: &str| {
+        let body = format!(
+            r#"def Material "Mat" {{
+    token outputs:surface.connect = </Mat/Surface.outputs:surface>
+    def Shader "Surface" {{
+        uniform token info:id = "UsdPreviewSurface"
+        color3f inputs:diffuseColor = (0.8, 0.4, 0.2)
+        {inputs}
+        token outputs:surface
+    }}
+}}
+{}"#,
+            quads("Quads", "rel material:binding = </Mat>")
+        );
+        let Loaded { scene, report } = dir.load(&body);
+        assert!(!report.warnings.iter().any(|w| w.contains("/Mat")), "{:?}", report.warnings);
+        scene.materials[scene.meshes[0].material]
+    };
+    let f0 = |ior: f32| ((ior - 1.0) / (ior + 1.0)).powi(2);
+    // Metallic workflow: a dielectric's reflectance from `ior`, tinted towards the
+    // base colour (and the diffuse gone) as the surface becomes metal.
+    let m = material("float inputs:metallic = 0\n        float inputs:ior = 2");
+    assert!((m.specular - Vec3::splat(f0(2.0))).abs().max_element() < 1e-6, "{}", m.specular);
+    assert_eq!(m.diffuse, Vec3::new(0.8, 0.4, 0.2));
+    let m = material("float inputs:metallic = 1");
+    assert!((m.specular - Vec3::new(0.8, 0.4, 0.2)).abs().max_element() < 1e-6, "{}", m.specular);
+    assert_eq!(m.diffuse, Vec3::ZERO);
+    let m = material("float inputs:metallic = 0.5");
+    let half = Vec3::splat(f0(1.5)).lerp(Vec3::new(0.8, 0.4, 0.2), 0.5);
+    assert!((m.specular - half).abs().max_element() < 1e-6, "{} vs {half}", m.specular);
+    assert!((m.diffuse - Vec3::new(0.4, 0.2, 0.1)).abs().max_element() < 1e-6, "{}", m.diffuse);
+    // Specular workflow: `specularColor` as the reflectance, `metallic` not read.
+    let m = material(
+        "int inputs:useSpecularWorkflow = 1\n        color3f inputs:specularColor = (0.1, 0.2, 0.3)\n        float inputs:metallic = 1",
+    );
+    assert_eq!((m.specular, m.diffuse), (Vec3::new(0.1, 0.2, 0.3), Vec3::new(0.8, 0.4, 0.2)));
+    // The clear coat, its roughness clamped to [0, 1].
+    let m = material("float inputs:clearcoat = 0.7\n        float inputs:clearcoatRoughness = 1.5");
+    assert_eq!((m.clearcoat, m.clearcoat_roughness), (0.7, 1.0));
+}
