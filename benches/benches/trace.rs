@@ -1,7 +1,8 @@
 //! Ray queries against the fur fixture (`fixtures/fur.usdc`) in world space: shadow
 //! rays from visible hair points toward the scene's lights, with the geometry
-//! moving over the shutter (17 keys) and frozen at its centre (one key), and the
-//! primary rays that find those points.
+//! moving over the shutter (5 keys, the world keys the renderer places at 4 or more
+//! time slices) and frozen at its centre (one key), and the primary rays that find
+//! those points.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
@@ -94,7 +95,7 @@ fn bench(c: &mut Criterion) {
     let epsilon = 1e-4 * extent;
 
     let mut group = c.benchmark_group("trace");
-    for (name, keys, moment) in [("motion", 17, None), ("moment", 1, Some(0.5))] {
+    for (name, keys, moment) in [("motion", 5, None), ("moment", 1, Some(0.5))] {
         let g = geometry(&scene, &camera, keys);
         let triangles = g.triangle_count();
         let start = Instant::now();
