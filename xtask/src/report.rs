@@ -1162,10 +1162,14 @@ const LIT_SPP: u32 = 32;
 const LIT_REFERENCE_FACTOR: u32 = 3;
 /// Light samples per shading point per light of section 8's rows.
 const LIT_LIGHT_SAMPLES: [u32; 2] = [1, 4];
+/// Section 8: the `--shade-moments` of the undersampled renders at the most light
+/// samples (one moment at the others).
+const LIT_SHADE_MOMENTS: [u32; 3] = [1, 2, 3];
 
 #[derive(Debug, Serialize)]
 struct LitRow {
     light_samples: u32,
+    shade_moments: u32,
     regular_seconds_min: f64,
     undersampled_seconds_min: f64,
     /// Regular seconds / undersampled seconds.
@@ -1210,6 +1214,7 @@ fn lit_section(runner: &mut Runner, settings: &Settings, root: &Path) -> Result<
     )?;
     let mut table = Table::new(&[
         "light samples",
+        "shade moments",
         "regular s",
         "undersampled s",
         "speedup",
@@ -1227,45 +1232,51 @@ fn lit_section(runner: &mut Runner, settings: &Settings, root: &Path) -> Result<
             &args(LIT_SPP, n, &["--shading", "regular"]),
             settings.repeat,
         )?;
-        let under = runner.render(
-            &format!("lit-undersampled-n{n}"),
-            &scene,
-            &args(LIT_SPP, n, &["--shading", "undersampled", "--level", "auto"]),
-            settings.repeat,
-        )?;
-        let row = LitRow {
-            light_samples: n,
-            regular_seconds_min: regular.render(),
-            undersampled_seconds_min: under.render(),
-            speedup: regular.render() / under.render(),
-            regular_shading_samples: regular.stats.shading_samples,
-            undersampled_shading_samples: under.stats.shading_samples,
-            regular_shadow_rays: regular.stats.shadow_rays,
-            undersampled_shadow_rays: under.stats.shadow_rays,
-            regular_vs_reference: runner.compare(&regular, &reference)?,
-            undersampled_vs_reference: runner.compare(&under, &reference)?,
-        };
-        let gap = match (row.regular_vs_reference.psnr_db, row.undersampled_vs_reference.psnr_db) {
-            (Some(r), Some(u)) => format!("{:.2} dB", r - u),
-            _ => "n/a".to_owned(),
-        };
-        table.row(vec![
-            n.to_string(),
-            seconds(row.regular_seconds_min),
-            seconds(row.undersampled_seconds_min),
-            format!("{:.2}x", row.speedup),
-            format!("{} / {}", count(row.regular_shading_samples), count(row.undersampled_shading_samples)),
-            format!("{} / {}", count(row.regular_shadow_rays), count(row.undersampled_shadow_rays)),
-            psnr(row.regular_vs_reference.psnr_db),
-            psnr(row.undersampled_vs_reference.psnr_db),
-            gap,
-        ]);
-        rows.push(row);
+        let moments: &[u32] = if n == reference_n { &LIT_SHADE_MOMENTS } else { &LIT_SHADE_MOMENTS[..1] };
+        for &k in moments {
+            let under = runner.render(
+                &format!("lit-undersampled-n{n}-k{k}"),
+                &scene,
+                &args(LIT_SPP, n, &["--shading", "undersampled", "--level", "auto", "--shade-moments", &k.to_string()]),
+                settings.repeat,
+            )?;
+            let row = LitRow {
+                light_samples: n,
+                shade_moments: k,
+                regular_seconds_min: regular.render(),
+                undersampled_seconds_min: under.render(),
+                speedup: regular.render() / under.render(),
+                regular_shading_samples: regular.stats.shading_samples,
+                undersampled_shading_samples: under.stats.shading_samples,
+                regular_shadow_rays: regular.stats.shadow_rays,
+                undersampled_shadow_rays: under.stats.shadow_rays,
+                regular_vs_reference: runner.compare(&regular, &reference)?,
+                undersampled_vs_reference: runner.compare(&under, &reference)?,
+            };
+            let gap = match (row.regular_vs_reference.psnr_db, row.undersampled_vs_reference.psnr_db) {
+                (Some(r), Some(u)) => format!("{:.2} dB", r - u),
+                _ => "n/a".to_owned(),
+            };
+            table.row(vec![
+                n.to_string(),
+                k.to_string(),
+                seconds(row.regular_seconds_min),
+                seconds(row.undersampled_seconds_min),
+                format!("{:.2}x", row.speedup),
+                format!("{} / {}", count(row.regular_shading_samples), count(row.undersampled_shading_samples)),
+                format!("{} / {}", count(row.regular_shadow_rays), count(row.undersampled_shadow_rays)),
+                psnr(row.regular_vs_reference.psnr_db),
+                psnr(row.undersampled_vs_reference.psnr_db),
+                gap,
+            ]);
+            rows.push(row);
+        }
     }
     let markdown = format!(
         "{title}`{label}` (the 20k-hair ball under a soft DistantLight key, a SphereLight fill and a RectLight \
          rim, all shadowing), {res}, {LIT_SPP} spp, render seconds (min of {repeat}); undersampled at `--level \
-         auto`. PSNR against one regular render at {reference_spp} spp and {reference_n} light samples; *gap* = \
+         auto`, its nodes shaded at *shade moments* moments of the shutter (`--shade-moments`; 1 is the \
+         published technique). PSNR against one regular render at {reference_spp} spp and {reference_n} light samples; *gap* = \
          regular's PSNR minus undersampled's. Equal quality is a gap of at most 1 dB; the target is a \
          speedup of at least 3x at equal quality.\n\n{}",
         table.markdown(),
