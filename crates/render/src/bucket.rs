@@ -946,6 +946,9 @@ fn material<'a>(prepared: &'a Prepared<'_>, mesh: u32) -> &'a streak_shade::Mate
 enum NodeSpec {
     /// A mesh vertex.
     Vertex(u32),
+    /// A Kajiya-Kay ribbon's station: the fibre's point between ribbon vertices `s`
+    /// (across -1) and `s + 1` (across +1), which both name it.
+    Station(u32),
     /// A point `f` of the way from mesh vertex `a` (the lower global id) to `b`.
     Edge(u32, u32, f32),
     /// A point of the asking triangle only.
@@ -962,6 +965,23 @@ fn node(prepared: &Prepared<'_>, level: Level, global: u32, tri: Triangle, index
     }
     let (i, j) = level.node_coords(index).unwrap_or((0, 0));
     node_at(prepared, n, global, tri, i, j)
+}
+
+/// The first vertex of the station of ribbon vertex `v` of `mesh`, when `v`'s node
+/// stands for its station: the mesh is a ribbon (vertices in pairs across the
+/// fibre, -1 then +1) shaded by Kajiya-Kay, whose lobes need only the tangent. Its
+/// two vertices then share one node on the fibre's axis: half the nodes, and shadow
+/// rays from the fibre rather than from its ribbon's edges (on `fur_ball_lit` with
+/// two shade moments: 32.58 dB against a 96-spp reference where the edges scored
+/// 31.81). Chiang's BSDF varies across the fibre, so its ribbons keep their edges.
+fn station(prepared: &Prepared<'_>, mesh: usize, v: u32) -> Option<u32> {
+    let m = &prepared.scene.meshes[mesh];
+    let across = m.across.as_deref()?;
+    let kajiya_kay =
+        prepared.scene.materials.get(m.material).is_some_and(|m| m.model == streak_shade::Model::KajiyaKay);
+    let first = v & !1;
+    let pair = (across.get(first as usize), across.get(first as usize + 1));
+    (kajiya_kay && pair == (Some(&-1.0), Some(&1.0))).then_some(first)
 }
 
 /// The key of a node of triangle `global` only, at grid position `(i, j)` (see
@@ -985,11 +1005,15 @@ fn node_at(prepared: &Prepared<'_>, n: u32, global: u32, tri: Triangle, i: u32, 
     }
     let base = prepared.vertex_offset(mesh);
     let v = tri.vertices;
+    let vertex = |v: u32| match station(prepared, mesh, v) {
+        Some(s) => (NodeKey::vertex(u64::from(base + s)), NodeSpec::Station(s)),
+        None => (NodeKey::vertex(u64::from(base + v)), NodeSpec::Vertex(v)),
+    };
     // (edge, steps from the edge's first vertex)
     let on_edge = match (i, j) {
-        (0, 0) => return (NodeKey::vertex(u64::from(base + v[0])), NodeSpec::Vertex(v[0])),
-        (i, 0) if i == n => return (NodeKey::vertex(u64::from(base + v[1])), NodeSpec::Vertex(v[1])),
-        (0, j) if j == n => return (NodeKey::vertex(u64::from(base + v[2])), NodeSpec::Vertex(v[2])),
+        (0, 0) => return vertex(v[0]),
+        (i, 0) if i == n => return vertex(v[1]),
+        (0, j) if j == n => return vertex(v[2]),
         (i, 0) => (0, i),
         (i, j) if i + j == n => (1, j),
         (0, j) => (2, n - j),
@@ -1043,6 +1067,7 @@ fn shade_node(
     let frame = &prepared.shade_frames[moment][tri.mesh as usize];
     let (c, b, ignore) = match spec {
         NodeSpec::Vertex(v) => (corners(frame, [v, v, v]), Vec3::X, None),
+        NodeSpec::Station(s) => (corners(frame, [s, s + 1, s + 1]), Vec3::new(0.5, 0.5, 0.0), None),
         NodeSpec::Edge(a, b, f) => (corners(frame, [a, b, b]), Vec3::new(1.0 - f, f, 0.0), None),
         NodeSpec::Face(b) => (corners(frame, tri.vertices), b, Some(global)),
     };
