@@ -126,23 +126,20 @@ impl ShadowBvh {
             grow(&positions);
             trees.push(Bvh::build(MotionTriangles::new(keys, vertex_count, positions, triangles)?));
         } else {
-            // The moments' trees side by side: each build has serial stretches
-            // (its top splits) that the others fill.
-            use rayon::prelude::*;
-            let moments: Vec<Vec<Vec3>> = inputs
-                .shade_frames
-                .iter()
-                .map(|moment| {
-                    let mut positions = Vec::with_capacity(vertex_count);
-                    positions_at(&moment.iter().collect::<Vec<_>>(), &mut positions);
-                    positions
-                })
-                .collect();
-            moments.iter().for_each(|p| grow(p));
-            trees = moments
-                .into_par_iter()
-                .map(|positions| MotionTriangles::new(1, vertex_count, positions, triangles.clone()).map(Bvh::build))
-                .collect::<Result<_, _>>()?;
+            let mut positions = Vec::with_capacity(inputs.shade_frames.len() * vertex_count);
+            for moment in inputs.shade_frames {
+                positions_at(&moment.iter().collect::<Vec<_>>(), &mut positions);
+            }
+            grow(&positions);
+            let geometry = MotionTriangles::new(inputs.shade_frames.len(), vertex_count, positions, triangles)?;
+            trees = if inputs.shade_frames.len() == 1 {
+                vec![Bvh::build(geometry)]
+            } else {
+                // The moments' trees of one topology: one build, then a pass per
+                // moment (a build per moment made the preparation grow by about
+                // 0.12 s a moment on `fur_ball_lit`).
+                Bvh::build_moments(&geometry)?
+            };
         }
         let size = if extent.0.x <= extent.1.x { (extent.1 - extent.0).max_element() } else { 0.0 };
         Ok(Self { trees, epsilon: 1e-6 * size.max(1e-3) })

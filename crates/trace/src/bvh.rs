@@ -132,6 +132,45 @@ impl Bvh {
         Self { geometry, trees }
     }
 
+    /// One tree per key of `geometry`, for rays at exactly those moments: ordinary
+    /// trees (a ray's time is ignored), all of one topology, built over the middle
+    /// key's boxes, each with its own key's boxes and vertices. Cheaper to build
+    /// than a tree per key (one binned SAH build, then a pass per key), as cheap
+    /// per ray as one: the same answers as [`Bvh::build`] of each key alone.
+    /// Triangles that are not finite at every key are left out of all of them.
+    ///
+    /// # Errors
+    /// None in practice: each key's geometry is `geometry`'s, which is valid; the
+    /// check is [`MotionTriangles::new`]'s.
+    pub fn build_moments(geometry: &MotionTriangles) -> Result<Vec<Self>, crate::TraceError> {
+        let count = geometry.triangle_count() as u32;
+        let mut ids: Vec<u32> = (0..count).into_par_iter().filter(|&i| geometry.is_finite(i)).collect();
+        let (v, keys) = (geometry.vertex_count(), geometry.key_count());
+        let p = geometry.positions();
+        let middle = keys / 2;
+        let prims: Vec<LinearBounds> = geometry
+            .triangles()
+            .par_iter()
+            .map(|t| {
+                let b = Aabb::of(&t.map(|i| p[middle * v + i as usize]));
+                LinearBounds { start: b, end: b }
+            })
+            .collect();
+        let c = match (!ids.is_empty()).then(|| build::build(&prims, &mut ids, 0, 0)) {
+            Some(binary) => collapsed(&binary, ids),
+            None => Collapsed { wide: Vec::new(), root: NONE, depth: 0, ids: Vec::new() },
+        };
+        moment_trees(geometry, c)
+            .into_iter()
+            .enumerate()
+            .map(|(k, tree)| {
+                let positions = p[k * v..(k + 1) * v].to_vec();
+                let geometry = MotionTriangles::new(1, v, positions, geometry.triangles().to_vec())?;
+                Ok(Self { geometry, trees: Trees::Static(tree) })
+            })
+            .collect()
+    }
+
     /// The geometry the hierarchy was built over.
     #[must_use]
     pub fn geometry(&self) -> &MotionTriangles {
@@ -319,6 +358,43 @@ fn static_tree(geometry: &MotionTriangles, mut c: Collapsed) -> Tree<Node, Packe
         .collect();
     let leaves = ranges.par_iter().map(|&r| packet(geometry, &c.ids, r, 0)).collect();
     Tree { nodes, root: c.root, ids: lane_ids(&c.ids, &ranges), leaves, depth: c.depth }
+}
+
+/// Static trees of collapsed topology `c`, one per key of `geometry`: each with the
+/// key's packets and every child's box at that key (a leaf's from its packet, a
+/// node's from its children's).
+fn moment_trees(geometry: &MotionTriangles, mut c: Collapsed) -> Vec<Tree<Node, Packet>> {
+    let ranges = packets(&mut c);
+    let ids = lane_ids(&c.ids, &ranges);
+    let nodes = c.wide.len();
+    (0..geometry.key_count())
+        .into_par_iter()
+        .map(|k| {
+            let leaves: Vec<Packet> = ranges.par_iter().map(|&r| packet(geometry, &c.ids, r, k)).collect();
+            // Children come after their parent (depth-first order): a backward
+            // pass finds every child's box first.
+            let mut boxes = vec![[Aabb::EMPTY; WIDTH]; nodes];
+            for n in (0..nodes).rev() {
+                for (slot, &r) in c.wide[n].children.iter().enumerate() {
+                    boxes[n][slot] = if r == NONE {
+                        Aabb::EMPTY
+                    } else if r & LEAF != 0 {
+                        let leaf = ((r & !LEAF) >> 3) as usize;
+                        packet_box(&leaves[leaf], ranges[leaf].1)
+                    } else {
+                        boxes[r as usize].iter().fold(Aabb::EMPTY, |b, &c| b.union(c))
+                    };
+                }
+            }
+            let nodes = (0..nodes)
+                .map(|n| {
+                    let children = c.wide[n].children;
+                    Node { planes: lay_out(&boxes[n], &boxes[n].map(padding), &children), children }
+                })
+                .collect();
+            Tree { nodes, root: c.root, ids: ids.clone(), leaves, depth: c.depth }
+        })
+        .collect()
 }
 
 /// The motion tree of collapsed topology `c`: every child box recomputed at every key

@@ -130,6 +130,24 @@ proptest! {
             check(&g, &bvh, &ray(&mut rng))?;
         }
     }
+
+    #[test]
+    fn moment_trees_match_brute_force_at_their_keys(keys in 2usize..6, n in 1usize..200, seed: u64) {
+        // One tree per key, of one topology built over the middle key: each answers
+        // as brute force over its key's triangles does, whatever a ray's time.
+        let mut rng = Rng(seed);
+        let g = geometry(keys, n, &mut rng);
+        let trees = Bvh::build_moments(&g).expect("valid geometry");
+        prop_assert_eq!(trees.len(), keys);
+        let (v, p) = (g.vertex_count(), g.positions());
+        for (k, bvh) in trees.iter().enumerate() {
+            let at_key = MotionTriangles::new(1, v, p[k * v..(k + 1) * v].to_vec(), g.triangles().to_vec())
+                .expect("one key of valid geometry");
+            for _ in 0..16 {
+                check(&at_key, bvh, &ray(&mut rng))?;
+            }
+        }
+    }
 }
 
 #[test]
