@@ -968,13 +968,19 @@ fn node(prepared: &Prepared<'_>, level: Level, global: u32, tri: Triangle, index
 }
 
 /// The first vertex of the station of ribbon vertex `v` of `mesh`, when `v`'s node
-/// stands for its station: the mesh is a ribbon (vertices in pairs across the
-/// fibre, -1 then +1) shaded by Kajiya-Kay, whose lobes need only the tangent. Its
-/// two vertices then share one node on the fibre's axis: half the nodes, and shadow
-/// rays from the fibre rather than from its ribbon's edges (on `fur_ball_lit` with
-/// two shade moments: 32.58 dB against a 96-spp reference where the edges scored
-/// 31.81). Chiang's BSDF varies across the fibre, so its ribbons keep their edges.
+/// stands for its station: nodes are shaded at several moments, and the mesh is a
+/// ribbon (vertices in pairs across the fibre, -1 then +1) shaded by Kajiya-Kay,
+/// whose lobes need only the tangent. Its two vertices then share one node on the
+/// fibre's axis: half the nodes, and shadow rays from the fibre rather than from
+/// its ribbon's edges. Against 96- and 256-spp regular references, at two moments:
+/// 32.55 dB on `fur_ball_lit` where the edges scored 31.81, 30.49 on `fur_ball_20k`
+/// where they scored 29.70; at one moment it lost 0.29 dB on `fur_ball_20k` (28.53
+/// against 28.82), so the published single moment keeps its edges. Chiang's BSDF
+/// varies across the fibre, so its ribbons keep their edges too.
 fn station(prepared: &Prepared<'_>, mesh: usize, v: u32) -> Option<u32> {
+    if prepared.shade_times.len() < 2 {
+        return None;
+    }
     let m = &prepared.scene.meshes[mesh];
     let across = m.across.as_deref()?;
     let kajiya_kay =

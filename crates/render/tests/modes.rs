@@ -273,9 +273,10 @@ fn a_node_is_shaded_at_most_once_per_moment() {
 
 #[test]
 fn a_kajiya_kay_ribbon_shades_one_node_per_station() {
-    // The built-in fur ball's hair ribbons at level 1: under Kajiya-Kay the two edge
-    // vertices of a station share one node on the fibre's axis; Chiang's lobes vary
-    // across the fibre, so its ribbons keep a node per vertex: about twice as many.
+    // The built-in fur ball's hair ribbons at level 1 and three shade moments: under
+    // Kajiya-Kay the two edge vertices of a station share one node on the fibre's
+    // axis; Chiang's lobes vary across the fibre, so its ribbons keep a node per
+    // vertex: about twice as many. (At one moment both keep their edges.)
     let mut scene = streak_scene::builtin::fur_ball();
     let mut o = options(96, 72);
     o.spp = 8;
@@ -283,6 +284,7 @@ fn a_kajiya_kay_ribbon_shades_one_node_per_station() {
     o.shadows = false;
     o.level = Level::new(1).expect("valid level");
     o.shading_rate = None;
+    o.shade_moments = 3;
     // The scene's hair is Chiang's (the command line makes it Kajiya-Kay by default).
     let hair = |s: &streak_scene::Scene| s.materials.iter().filter(|m| m.model == streak_scene::Model::Hair).count();
     assert!(hair(&scene) > 0, "the built-in ball has hair");
@@ -292,6 +294,14 @@ fn a_kajiya_kay_ribbon_shades_one_node_per_station() {
     }
     let kajiya_kay = run(&scene, &o);
     let (k, c) = (kajiya_kay.stats.shading_samples, chiang.stats.shading_samples);
-    assert!(10 * k < 6 * c && 10 * k > 4 * c, "{k} nodes under Kajiya-Kay against {c} under Chiang");
+    // (The ball's body, not a ribbon, shades as many nodes in both.)
+    assert!(10 * k < 7 * c && 10 * k > 4 * c, "{k} nodes under Kajiya-Kay against {c} under Chiang");
     assert_eq!(kajiya_kay.stats.visible_samples, chiang.stats.visible_samples);
+    // At one moment Kajiya-Kay keeps the edges: as many nodes as Chiang.
+    o.shade_moments = 1;
+    let once = run(&scene, &o).stats.shading_samples;
+    for m in scene.materials.iter_mut().filter(|m| m.model == streak_scene::Model::KajiyaKay) {
+        m.model = streak_scene::Model::Hair;
+    }
+    assert_eq!(once, run(&scene, &o).stats.shading_samples, "one moment");
 }
