@@ -1164,7 +1164,7 @@ const LIT_REFERENCE_FACTOR: u32 = 3;
 const LIT_LIGHT_SAMPLES: [u32; 2] = [1, 4];
 /// Section 8: the `--shade-moments` of the undersampled renders at the most light
 /// samples (one moment at the others).
-const LIT_SHADE_MOMENTS: [u32; 3] = [1, 2, 3];
+const LIT_SHADE_MOMENTS: [u32; 3] = [1, 3, 4];
 
 #[derive(Debug, Serialize)]
 struct LitRow {
