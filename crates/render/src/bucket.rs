@@ -1175,11 +1175,18 @@ fn shade_points(
             } else {
                 (eye - point.position).length() / scale
             };
+            // A pixel seen at a slant covers 1 / cos of its width along the slope:
+            // the longer of its screen-space derivatives, which the isotropic
+            // lookup filters over (capped at 8 pixels' worth, as at grazing angles
+            // it would blur the whole texture).
+            let slant = 1.0 / point.normal.dot(point.to_eye).abs().max(1.0 / MAX_SLANT);
             let pixels = match moment {
-                Moment::Time(_) => 1.0,
-                Moment::Shade(_) => prepared
-                    .shading_footprint
-                    .unwrap_or_else(|| area.sqrt() / per_pixel / prepared.fixed_segments as f32),
+                Moment::Time(_) => slant,
+                Moment::Shade(_) => match prepared.shading_footprint {
+                    Some(rate) => rate * slant,
+                    // A fixed level's subtriangle, measured on the surface already.
+                    None => area.sqrt() / per_pixel / prepared.fixed_segments as f32,
+                },
             };
             st_per_world * per_pixel * pixels
         } else {
@@ -1206,6 +1213,9 @@ fn shade_points(
         };
     }
 }
+
+/// The most a slanted view widens a texture lookup's footprint (1 / cos, capped).
+const MAX_SLANT: f32 = 8.0;
 
 /// What a shading point's light samples are hashed from: two words naming the point
 /// (a pixel, or a node) and a sample index.

@@ -18,6 +18,13 @@ const TEXELS: u32 = 512;
 /// across it and a one-texel black and white checker as its diffuse colour: each
 /// pixel covers about 8 x 8 texels.
 fn checker_card() -> Scene {
+    tilted_checker_card(0.0, 1)
+}
+
+/// [`checker_card`] turned by `angle` (radians) about the x axis, its checker's
+/// cells `cell` texels wide: seen at a slant, a pixel covers `1 / cos(angle)` times
+/// as many texels along the slope as across it.
+fn tilted_checker_card(angle: f32, cell: u32) -> Scene {
     let n = 16u32;
     let half = 2.6f32;
     let mut points = Vec::new();
@@ -39,11 +46,16 @@ fn checker_card() -> Scene {
         }
     }
     let count = points.len();
+    let turn = glam::Mat3::from_rotation_x(angle);
+    let points = points.into_iter().map(|p| turn * p).collect();
     let mut card = mesh(PointSamples::fixed(points), triangles, 0);
-    card.normals = Some(Arc::new(PointSamples::fixed(vec![Vec3::Z; count])));
+    card.normals = Some(Arc::new(PointSamples::fixed(vec![turn * Vec3::Z; count])));
     card.inputs = Arc::new(vec![VertexInput { input: Input::St, values: st, primvar: "primvars:st".into() }]);
     let texels = (0..TEXELS * TEXELS)
-        .map(|k| if (k % TEXELS + k / TEXELS).is_multiple_of(2) { Vec4::ONE } else { Vec4::new(0.0, 0.0, 0.0, 1.0) })
+        .map(|k| {
+            let (i, j) = (k % TEXELS / cell, k / TEXELS / cell);
+            if (i + j).is_multiple_of(2) { Vec4::ONE } else { Vec4::new(0.0, 0.0, 0.0, 1.0) }
+        })
         .collect();
     let texture = Texture::new(TEXELS, TEXELS, texels, [Wrap::Repeat; 2]).expect("a valid texture");
     let diffuse = TextureInput {
@@ -64,7 +76,12 @@ fn checker_card() -> Scene {
 
 /// Mean and coefficient of variation of the luminance of the central 40 x 40 pixels.
 fn spread(out: &streak_render::Output) -> (f32, f32) {
-    let values: Vec<f32> = (12..52)
+    spread_in(out, 12..52)
+}
+
+/// [`spread`] over the central 40 columns of `rows`.
+fn spread_in(out: &streak_render::Output, rows: std::ops::Range<u32>) -> (f32, f32) {
+    let values: Vec<f32> = rows
         .flat_map(|y| (12..52).map(move |x| (x, y)))
         .map(|(x, y)| {
             let p = out.film.rgba[(y * out.film.width + x) as usize];
@@ -97,4 +114,28 @@ fn a_checker_finer_than_a_pixel_is_grey_in_every_mode() {
     let texel = |i: u32| (i as f32 + 0.5) / TEXELS as f32;
     let (a, b) = (t.value(Vec2::new(texel(0), texel(0)), 0.0), t.value(Vec2::new(texel(1), texel(0)), 0.0));
     assert!(a + b == Vec3::ONE && (a == Vec3::ZERO || a == Vec3::ONE), "{a} and {b}");
+}
+
+#[test]
+fn a_checker_seen_at_a_slant_is_filtered_along_the_slope() {
+    // Turned 70 degrees, the card's pixels each cover about 8 texels across and 23
+    // along the slope, of a checker of 12-texel cells: the lookup filters over the
+    // longer, about a period, so one sample per pixel sees about the checker's grey
+    // (filtered over 8 texels, the cells show).
+    let s = tilted_checker_card(70f32.to_radians(), 12);
+    let mut o = RenderOptions { shading: ShadingMode::Regular, ..options(64, 64) };
+    o.spp = 1;
+    o.time_slices = 1;
+    let (flat, _) = spread(&run(&checker_card(), &o));
+    let rows = 28..36;
+    for shading in [ShadingMode::Regular, ShadingMode::Undersampled] {
+        o.shading = shading;
+        let out = run(&s, &o);
+        assert!(rows.clone().all(|y| out.film.rgba[(y * 64 + 32) as usize][3] == 1.0), "the card covers the rows");
+        let (mean, cv) = spread_in(&out, rows.clone());
+        assert!(cv < 0.06, "{shading:?}: a coefficient of variation of {cv} (mean {mean})");
+        // Lit at a slant: the distant light along -z meets it at 70 degrees.
+        let lit = flat * 70f32.to_radians().cos();
+        assert!((mean - lit).abs() < 0.1 * lit, "{shading:?}: mean {mean} against {lit}");
+    }
 }

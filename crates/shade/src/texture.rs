@@ -323,10 +323,10 @@ impl Texture {
     }
 
     /// Trilinear lookup: `st` in texture space, `footprint` the width in `st` of the
-    /// area the lookup stands for (the renderer passes a pixel's width, or the
-    /// extent an undersampled node stands for, times the triangle's isotropic `st`
-    /// per world unit: not per-axis screen-space derivatives); 0 for the finest
-    /// level.
+    /// area the lookup stands for (the renderer passes the longer of a pixel's, or
+    /// an undersampled node's, screen-space extents on the surface, the width over
+    /// the cosine of the view's slant, times the triangle's isotropic `st` per
+    /// world unit); 0 for the finest level.
     #[must_use]
     pub fn sample(&self, st: glam::Vec2, footprint: f32) -> glam::Vec4 {
         let [w, h] = self.size();
