@@ -188,14 +188,16 @@ fn read_material(
         read.color("emissiveColor", Input::Emissive, Vec3::from_array(fallback::EMISSIVE_COLOR), warnings)?;
     let roughness = read.scalar("roughness", Some(Input::Roughness), fallback::ROUGHNESS, warnings)?.clamp(0.0, 1.0);
     let workflow = read.scalar("useSpecularWorkflow", None, fallback::USE_SPECULAR_WORKFLOW as f32, warnings)?;
-    let specular_workflow = workflow != 0.0;
-    let specular_authored = read.is_authored("specularColor")?;
-    let mut specular =
-        read.color("specularColor", Input::Specular, Vec3::from_array(fallback::SPECULAR_COLOR), warnings)?;
-    if !specular_workflow && !specular_authored && read.is_authored("metallic")? {
-        // Metallic workflow: the dielectric's F0 from `ior` (4 % at the fallback 1.5),
-        // tinted by the base colour as it becomes metal. (Without `metallic` or
-        // `specularColor` authored the surface stays Lambertian, as before.)
+    // The schema's two workflows: `useSpecularWorkflow` 1 reads `specularColor` (and
+    // not `metallic`), 0 (the fallback) reads `metallic` and `ior` (and not
+    // `specularColor`), so an unauthored surface has the metallic workflow's 4%
+    // dielectric lobe.
+    let mut specular = Vec3::from_array(fallback::SPECULAR_COLOR);
+    if workflow != 0.0 {
+        specular = read.color("specularColor", Input::Specular, specular, warnings)?;
+    } else {
+        // The dielectric's F0 from `ior` (4 % at the fallback 1.5), tinted by the
+        // base colour as the surface becomes metal.
         let metallic = read.scalar("metallic", Some(Input::Metallic), fallback::METALLIC, warnings)?.clamp(0.0, 1.0);
         let ior = read.scalar("ior", None, fallback::IOR, warnings)?;
         let f0 = streak_shade::bsdf::dielectric_f0(if ior.is_finite() && ior >= 1.0 { ior } else { fallback::IOR });
@@ -338,10 +340,6 @@ impl Inputs<'_> {
             "inputs:fallback",
             format!("expected a finite number or vector, got {}", values::kind(v)),
         )
-    }
-
-    fn is_authored(&self, base: &str) -> Result<bool, crate::UsdError> {
-        Ok(!matches!(self.resolve(base)?, Source::None))
     }
 
     /// Follows `inputs:<base>` through connections to a value or a texture.

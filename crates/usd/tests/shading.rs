@@ -195,6 +195,7 @@ def Material "Mat" {
         float inputs:roughness.connect = </Mat/Rough.outputs:result>
         color3f inputs:emissiveColor.connect = </Mat/Glow.outputs:result>
         color3f inputs:specularColor.connect = </Mat/Spec.outputs:result>
+        int inputs:useSpecularWorkflow = 1
         token outputs:surface
     }
     def Shader "Tint" {
@@ -390,6 +391,12 @@ fn preview_surface_workflow_inputs_are_read_from_the_stage() {
     let half = Vec3::splat(f0(1.5)).lerp(Vec3::new(0.8, 0.4, 0.2), 0.5);
     assert!((m.specular - half).abs().max_element() < 1e-6, "{} vs {half}", m.specular);
     assert!((m.diffuse - Vec3::new(0.4, 0.2, 0.1)).abs().max_element() < 1e-6, "{}", m.diffuse);
+    // Nothing authored: the metallic workflow's dielectric, 4% at `ior` 1.5; and
+    // `specularColor` is not read there.
+    let m = material("");
+    assert!((m.specular - Vec3::splat(f0(1.5))).abs().max_element() < 1e-6, "{}", m.specular);
+    let m = material("color3f inputs:specularColor = (0.9, 0.9, 0.9)");
+    assert!((m.specular - Vec3::splat(f0(1.5))).abs().max_element() < 1e-6, "{}", m.specular);
     // Specular workflow: `specularColor` as the reflectance, `metallic` not read.
     let m = material(
         "int inputs:useSpecularWorkflow = 1\n        color3f inputs:specularColor = (0.1, 0.2, 0.3)\n        float inputs:metallic = 1",

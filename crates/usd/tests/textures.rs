@@ -4,7 +4,8 @@
 //!
 //! An orthographic camera looks down -Z at one quad filling the view (4 x 3 units,
 //! 32 x 24 pixels); the stage has no lights, so the headlight makes a Lambertian
-//! surface render exactly its diffuse colour.
+//! surface render exactly its diffuse colour (the card's UsdPreviewSurface is in
+//! the specular workflow with the black default `specularColor`: Lambertian).
 
 use glam::Vec3;
 use streak_render::{RenderOptions, render};
@@ -259,6 +260,7 @@ def Scope "Looks" {{
         def Shader "Surface" {{
             uniform token info:id = "UsdPreviewSurface"
             {surface}
+            int inputs:useSpecularWorkflow = 1
             token outputs:surface
         }}
         def Shader "Texture" {{
