@@ -99,8 +99,9 @@
 //!   nothing (a warning), the limit of ever smaller spheres.
 //! - **Materials**: the nearest all-purpose `material:binding` on the prim or an
 //!   ancestor → Material → `outputs:surface` → `UsdPreviewSurface` `diffuseColor`,
-//!   `emissiveColor`, `roughness`, `specularColor` (in the metallic workflow without a
-//!   `specularColor`, `metallic` mixes a 4 % dielectric F0 towards the base colour),
+//!   `emissiveColor`, `roughness`, `useSpecularWorkflow` (1: `specularColor` is the
+//!   reflectance; 0, the fallback: `metallic` mixes the dielectric F0 of `ior`, 4 %
+//!   at 1.5, towards the base colour, and `specularColor` is not read),
 //!   `clearcoat`, `clearcoatRoughness`, `ior`, `opacity`, `opacityThreshold` and
 //!   `normal` (tangent space: a normal map, [`streak_scene::Material::normal`]).
 //!   Inputs connected to a UsdUVTexture read it at the gprim's `st`; where that
