@@ -360,6 +360,26 @@ fn static_tree(geometry: &MotionTriangles, mut c: Collapsed) -> Tree<Node, Packe
     Tree { nodes, root: c.root, ids: lane_ids(&c.ids, &ranges), leaves, depth: c.depth }
 }
 
+/// Per node of `c`, per child: its box, a leaf's `leaf_box(leaf index)` and a
+/// node's the union of its children's. Children come after their parent
+/// (depth-first order), so a backward pass finds every child's box first.
+fn child_boxes(c: &Collapsed, leaf_box: impl Fn(usize) -> Aabb) -> Vec<[Aabb; WIDTH]> {
+    let nodes = c.wide.len();
+    let mut boxes = vec![[Aabb::EMPTY; WIDTH]; nodes];
+    for n in (0..nodes).rev() {
+        for (slot, &r) in c.wide[n].children.iter().enumerate() {
+            boxes[n][slot] = if r == NONE {
+                Aabb::EMPTY
+            } else if r & LEAF != 0 {
+                leaf_box(((r & !LEAF) >> 3) as usize)
+            } else {
+                boxes[r as usize].iter().fold(Aabb::EMPTY, |b, &c| b.union(c))
+            };
+        }
+    }
+    boxes
+}
+
 /// Static trees of collapsed topology `c`, one per key of `geometry`: each with the
 /// key's packets and every child's box at that key (a leaf's from its packet, a
 /// node's from its children's).
@@ -371,21 +391,7 @@ fn moment_trees(geometry: &MotionTriangles, mut c: Collapsed) -> Vec<Tree<Node, 
         .into_par_iter()
         .map(|k| {
             let leaves: Vec<Packet> = ranges.par_iter().map(|&r| packet(geometry, &c.ids, r, k)).collect();
-            // Children come after their parent (depth-first order): a backward
-            // pass finds every child's box first.
-            let mut boxes = vec![[Aabb::EMPTY; WIDTH]; nodes];
-            for n in (0..nodes).rev() {
-                for (slot, &r) in c.wide[n].children.iter().enumerate() {
-                    boxes[n][slot] = if r == NONE {
-                        Aabb::EMPTY
-                    } else if r & LEAF != 0 {
-                        let leaf = ((r & !LEAF) >> 3) as usize;
-                        packet_box(&leaves[leaf], ranges[leaf].1)
-                    } else {
-                        boxes[r as usize].iter().fold(Aabb::EMPTY, |b, &c| b.union(c))
-                    };
-                }
-            }
+            let boxes = child_boxes(&c, |leaf| packet_box(&leaves[leaf], ranges[leaf].1));
             let nodes = (0..nodes)
                 .map(|n| {
                     let children = c.wide[n].children;
@@ -416,26 +422,9 @@ fn keyed_tree(geometry: &MotionTriangles, mut c: Collapsed) -> KeyedTree {
             (p, packet_box(&p, range.1))
         })
         .unzip();
-    // Per key, per node, per child: its box. Children come after their parent
-    // (depth-first order), so a backward pass finds every child's box first.
-    let boxes: Vec<Vec<[Aabb; WIDTH]>> = (0..keys)
-        .into_par_iter()
-        .map(|k| {
-            let mut boxes = vec![[Aabb::EMPTY; WIDTH]; nodes];
-            for n in (0..nodes).rev() {
-                for (slot, &r) in c.wide[n].children.iter().enumerate() {
-                    boxes[n][slot] = if r == NONE {
-                        Aabb::EMPTY
-                    } else if r & LEAF != 0 {
-                        packet_boxes[((r & !LEAF) >> 3) as usize * keys + k]
-                    } else {
-                        boxes[r as usize].iter().fold(Aabb::EMPTY, |b, &c| b.union(c))
-                    };
-                }
-            }
-            boxes
-        })
-        .collect();
+    // Per key, per node, per child: its box.
+    let boxes: Vec<Vec<[Aabb; WIDTH]>> =
+        (0..keys).into_par_iter().map(|k| child_boxes(&c, |leaf| packet_boxes[leaf * keys + k])).collect();
     // Per node, each child's padding over every key: a segment's lerp rounds by the
     // larger of its two ends.
     let magnitudes: Vec<[Vec3; WIDTH]> = (0..nodes)

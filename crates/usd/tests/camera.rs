@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 use streak_scene::{Camera, ConformPolicy, Light, ProjectionMode, Scene};
 use streak_usd::{LoadOptions, Loaded, UsdError, load};
 
+mod common;
+
 /// A fresh directory under the system's temporary directory, removed on drop.
 struct TempDir(PathBuf);
 
@@ -366,15 +368,7 @@ fn a_dome_map_inside_a_usdz_package_is_read_from_it() {
     .expect("encode the map");
     let stage = "#usda 1.0\ndef DomeLight \"Sky\" { asset inputs:texture:file = @maps/sky.png@ }\n";
     let package = dir.0.join("sky.usdz");
-    {
-        let mut zip = zip::ZipWriter::new(std::fs::File::create(&package).expect("create the package"));
-        let stored = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
-        for (name, bytes) in [("sky.usda", stage.as_bytes()), ("maps/sky.png", &png[..])] {
-            zip.start_file(name, stored).expect("an entry");
-            std::io::Write::write_all(&mut zip, bytes).expect("its bytes");
-        }
-        zip.finish().expect("the package");
-    }
+    common::write_package(&package, &[("sky.usda", stage.as_bytes()), ("maps/sky.png", &png)]);
     let Loaded { scene, report } = open(&package);
     assert!(report.warnings.iter().all(|w| !w.contains("sky.png")), "{:?}", report.warnings);
     let Light::Dome { map: Some(map), .. } = &scene.lights[0] else { panic!("{:?}", scene.lights[0]) };

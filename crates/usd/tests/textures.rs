@@ -444,15 +444,7 @@ fn a_texture_inside_a_usdz_package_is_read_from_it() {
     let png = std::fs::read(dir.0.0.join("quadrants.png")).expect("the image");
     let stage = format!("#usda 1.0\n{CAMERA}\n{}", quad(UNIT, ""));
     let package = dir.0.0.join("card.usdz");
-    {
-        let mut zip = zip::ZipWriter::new(std::fs::File::create(&package).expect("create the package"));
-        let stored = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
-        for (name, bytes) in [("card.usda", stage.as_bytes()), ("quadrants.png", &png[..])] {
-            zip.start_file(name, stored).expect("an entry");
-            std::io::Write::write_all(&mut zip, bytes).expect("its bytes");
-        }
-        zip.finish().expect("the package");
-    }
+    common::write_package(&package, &[("card.usda", stage.as_bytes()), ("quadrants.png", &png)]);
     std::fs::remove_file(dir.0.0.join("quadrants.png")).expect("only the packaged image is left");
     let Loaded { scene, report } = load(&package, &LoadOptions::default()).unwrap_or_else(|e| panic!("loads: {e}"));
     assert!(report.warnings.iter().all(|w| !w.contains("quadrants")), "{:?}", report.warnings);
