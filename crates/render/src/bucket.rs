@@ -190,12 +190,18 @@ fn render_bucket(
     let mut regular_corners: Option<((u32, usize), Corners, Corners)> = None;
     // The visible samples in shading order: pixel by pixel, and in regular mode by
     // world segment first (then pixel by pixel), so that consecutive shadow rays
-    // read the motion tree's boxes at the same two keys.
+    // read the motion tree's boxes at the same two keys. (Undersampled at several
+    // moments, by moment: on `fur_ball_lit` at 4 moments, rays 2.74-2.83 thread-s
+    // against 3.01-3.06 in pixel order, three alternating runs, identical images.)
     let mut order = std::mem::take(&mut s.order);
     order.clear();
     order.extend((0..s.samples.len() as u32).filter(|&i| s.visibility.is_hit(i as usize)));
     if options.shading == ShadingMode::Regular {
         order.sort_by_key(|&i| prepared.world_segment(s.samples.time(i as usize)));
+    } else if moments > 1 {
+        // Likewise by the shade moments around each sample: consecutive nodes' rays
+        // then go through the same moment's tree.
+        order.sort_by_key(|&i| prepared.shade_moment_at(s.samples.time(i as usize)).0);
     }
     let spp = s.samples.spp() as usize;
     for &i in &order {
