@@ -605,6 +605,16 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
         crate::prepare::misses(self.region, lo.truncate(), hi.truncate())
     }
 
+    /// Whether the box `lo..hi` misses the region, counting `n` instances outside
+    /// when it does.
+    fn missed(&mut self, lo: Vec3, hi: Vec3, n: u64) -> bool {
+        let missed = self.misses(lo, hi);
+        if missed {
+            self.tally.outside += n;
+        }
+        missed
+    }
+
     fn setup(&self, c: [Vec3; 3], opacity: Option<[f32; 3]>) -> Option<TriangleSetup> {
         TriangleSetup::new(c).map(|s| (if self.ortho { s.orthographic() } else { s }).with_opacity(opacity))
     }
@@ -625,8 +635,7 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
     /// fixed-point step: a hundredth of a pixel covers it).
     /// Counts `n` instances culled when it is.
     fn culls(&mut self, local: u32, lo: Vec3, hi: Vec3, (start, end): (u32, u32), n: u64) -> bool {
-        if self.misses(lo, hi) {
-            self.tally.outside += n;
+        if self.missed(lo, hi, n) {
             return true;
         }
         let pad = Vec3::new(0.01, 0.01, 0.0);
@@ -653,8 +662,7 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
             return;
         };
         let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
-        if self.misses(lo, hi) {
-            self.tally.outside += 1;
+        if self.missed(lo, hi, 1) {
             return;
         }
         match self.setup([a, b, c], corner_opacity(self.prepared, tri)) {
@@ -731,8 +739,7 @@ impl<F: FnMut(u32, Step<'_>) -> bool> Builder<'_, F> {
                 for k in start..end {
                     self.prepared.clipped_pieces(tri.mesh as usize, tri.vertices, k, |corners, m| {
                         let (lo, hi) = bounds(&corners);
-                        if self.misses(lo, hi) {
-                            self.tally.outside += 1;
+                        if self.missed(lo, hi, 1) {
                             return;
                         }
                         match self.setup(corners, opacity) {

@@ -141,8 +141,9 @@ pub struct RenderOptions {
     /// Undersampled: the moments each node is shaded at. 1 shades once, at
     /// `shade_time`; `K > 1` shades at the middles of `K` equal parts of the
     /// shutter, and each sample takes the colour lerped between the two moments
-    /// around its time (the nearest one's before the first and after the last) (a highlight fixed in space then stays put, as in regular
-    /// shading, instead of being dragged along the motion).
+    /// around its time, the nearest one's before the first and after the last. A
+    /// highlight fixed in space then stays put, as in regular shading, instead of
+    /// being dragged along the motion.
     pub shade_moments: u32,
     /// False renders every prim at the frame time.
     pub motion: bool,

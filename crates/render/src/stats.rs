@@ -114,11 +114,8 @@ impl Stats {
                 crate::ShadingMode::Undersampled => "undersampled",
             },
             level: options.level.get(),
-            shade_moments: if options.shading == crate::ShadingMode::Undersampled {
-                prepared.shade_times.len()
-            } else {
-                1
-            },
+            // Several only for undersampled shading with motion.
+            shade_moments: prepared.shade_times.len(),
             shading_rate: options.shading_rate.filter(|_| options.shading == crate::ShadingMode::Undersampled),
             level_histogram: {
                 let mut h = vec![0u64; usize::from(streak_subdiv::MAX_LEVEL) + 1];

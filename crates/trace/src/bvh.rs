@@ -122,12 +122,7 @@ impl Bvh {
                     .collect()
             };
             let middle = geometry.segment_count() / 2;
-            let mut ids = valid;
-            let collapsed = match (!ids.is_empty()).then(|| build::build(&segment_prims(middle), &mut ids, 0, 0)) {
-                Some(binary) => collapsed(&binary, ids),
-                None => Collapsed { wide: Vec::new(), root: NONE, depth: 0, ids: Vec::new() },
-            };
-            Trees::Motion(keyed_tree(&geometry, collapsed))
+            Trees::Motion(keyed_tree(&geometry, build_tree(&segment_prims(middle), valid)))
         };
         Self { geometry, trees }
     }
@@ -144,7 +139,7 @@ impl Bvh {
     /// check is [`MotionTriangles::new`]'s.
     pub fn build_moments(geometry: &MotionTriangles) -> Result<Vec<Self>, crate::TraceError> {
         let count = geometry.triangle_count() as u32;
-        let mut ids: Vec<u32> = (0..count).into_par_iter().filter(|&i| geometry.is_finite(i)).collect();
+        let ids: Vec<u32> = (0..count).into_par_iter().filter(|&i| geometry.is_finite(i)).collect();
         let (v, keys) = (geometry.vertex_count(), geometry.key_count());
         let p = geometry.positions();
         let middle = keys / 2;
@@ -156,11 +151,7 @@ impl Bvh {
                 LinearBounds { start: b, end: b }
             })
             .collect();
-        let c = match (!ids.is_empty()).then(|| build::build(&prims, &mut ids, 0, 0)) {
-            Some(binary) => collapsed(&binary, ids),
-            None => Collapsed { wide: Vec::new(), root: NONE, depth: 0, ids: Vec::new() },
-        };
-        moment_trees(geometry, c)
+        moment_trees(geometry, build_tree(&prims, ids))
             .into_iter()
             .enumerate()
             .map(|(k, tree)| {
