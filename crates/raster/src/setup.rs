@@ -344,8 +344,11 @@ impl SweptBox {
         (min, max): ([i64; 2], [i64; 2]),
     ) -> Self {
         let per_time = if t1 > t0 { 1.0 / (t1 - t0) } else { 0.0 };
-        let dbox = [0, 1, 2, 3].map(|i| (box1[i] - box0[i]) * per_time);
-        let inv_dbox = dbox.map(|d| if d != 0.0 { 1.0 / d } else { 0.0 });
+        let (mut dbox, mut inv_dbox) = ([0.0; 4], [0.0; 4]);
+        for i in 0..4 {
+            dbox[i] = (box1[i] - box0[i]) * per_time;
+            inv_dbox[i] = if dbox[i] != 0.0 { 1.0 / dbox[i] } else { 0.0 };
+        }
         Self { t0, t1, near, box0, box1, dbox, inv_dbox, slack, min, max }
     }
 
@@ -440,12 +443,12 @@ impl EdgePoly {
         let dur = f64::from(t1 - t0);
         let o = [origin[0] as f64, origin[1] as f64];
         // Corners at t0 (relative) and velocities per unit of u, fixed-point units.
-        let a: [[f64; 2]; 3] = [0, 1, 2].map(|i| {
+        let (mut a, mut v) = ([[0.0f64; 2]; 3], [[0.0f64; 2]; 3]);
+        for i in 0..3 {
             let p = corners[i].at(t0);
-            [f64::from(p.x) * s - o[0], f64::from(p.y) * s - o[1]]
-        });
-        let v: [[f64; 2]; 3] =
-            [0, 1, 2].map(|i| [f64::from(corners[i].velocity.x) * s, f64::from(corners[i].velocity.y) * s]);
+            a[i] = [f64::from(p.x) * s - o[0], f64::from(p.y) * s - o[1]];
+            v[i] = [f64::from(corners[i].velocity.x) * s, f64::from(corners[i].velocity.y) * s];
+        }
         let cross = |p: [f64; 2], q: [f64; 2]| p[0] * q[1] - p[1] * q[0];
         let sub = |p: [f64; 2], q: [f64; 2]| [p[0] - q[0], p[1] - q[1]];
         // Twice the area over u: quadratic; its sign must hold on [0, dur].
@@ -524,8 +527,10 @@ impl MovingTriangle {
         if !(t0.is_finite() && t1.is_finite() && t1 >= t0) {
             return None;
         }
-        let start = corners.map(|c| c.at(t0));
-        let end = corners.map(|c| c.at(t1));
+        let (mut start, mut end) = ([Vec3::ZERO; 3], [Vec3::ZERO; 3]);
+        for i in 0..3 {
+            (start[i], end[i]) = (corners[i].at(t0), corners[i].at(t1));
+        }
         for p in start.iter().chain(&end) {
             if !(p.x.abs() < GUARD_BAND && p.y.abs() < GUARD_BAND && p.z > 0.0 && p.z.is_finite()) {
                 return None;
@@ -541,26 +546,46 @@ impl MovingTriangle {
             min = [min[0].min(e[0]), min[1].min(e[1])];
             max = [max[0].max(e[0]), max[1].max(e[1])];
         }
-        let bounds = |c: &[Vec3; 3]| {
-            let lo = c[0].min(c[1]).min(c[2]) * SUBPIXEL_SCALE;
-            let hi = c[0].max(c[1]).max(c[2]) * SUBPIXEL_SCALE;
-            [lo.x, lo.y, hi.x, hi.y]
-        };
-        let (b0, b1) = (bounds(&start), bounds(&end));
-        let extent = b0.iter().chain(&b1).fold(0.0f32, |m, v| m.max(v.abs()));
+        // Plain loops and comparisons: the corners are finite here, so the
+        // NaN-aware `min` and `max` and the array `map`s (which the compiler left as
+        // calls) are not needed (`raster_moving/instances`: 13.3 M/s against 10.5).
+        let (mut b0, mut b1) = ([f32::INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY], [0.0; 4]);
+        b1.copy_from_slice(&b0);
+        let mut near = f32::INFINITY;
+        for i in 0..3 {
+            for (b, p) in [(&mut b0, start[i]), (&mut b1, end[i])] {
+                let (x, y) = (p.x * SUBPIXEL_SCALE, p.y * SUBPIXEL_SCALE);
+                b[0] = if x < b[0] { x } else { b[0] };
+                b[1] = if y < b[1] { y } else { b[1] };
+                b[2] = if x > b[2] { x } else { b[2] };
+                b[3] = if y > b[3] { y } else { b[3] };
+                near = if p.z < near { p.z } else { near };
+            }
+        }
+        let mut extent = 0.0f32;
+        for v in b0.iter().chain(&b1) {
+            extent = if v.abs() > extent { v.abs() } else { extent };
+        }
         let edges = EdgePoly::all(&corners, t0, t1, min, [max[0] - min[0], max[1] - min[1]]);
+        let (mut x, mut y, mut dx, mut dy, mut z, mut dz, mut time) =
+            ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);
+        for (i, c) in corners.iter().enumerate() {
+            (x[i], y[i]) = (c.position.x * SUBPIXEL_SCALE, c.position.y * SUBPIXEL_SCALE);
+            (dx[i], dy[i]) = (c.velocity.x * SUBPIXEL_SCALE, c.velocity.y * SUBPIXEL_SCALE);
+            (z[i], dz[i], time[i]) = (c.position.z, c.velocity.z, c.time);
+        }
         Some(Self {
             edges,
-            x: corners.map(|c| c.position.x * SUBPIXEL_SCALE),
-            y: corners.map(|c| c.position.y * SUBPIXEL_SCALE),
-            dx: corners.map(|c| c.velocity.x * SUBPIXEL_SCALE),
-            dy: corners.map(|c| c.velocity.y * SUBPIXEL_SCALE),
-            z: corners.map(|c| c.position.z),
-            dz: corners.map(|c| c.velocity.z),
-            time: corners.map(|c| c.time),
+            x,
+            y,
+            dx,
+            dy,
+            z,
+            dz,
+            time,
             swept: SweptBox::new(
                 (t0, t1),
-                start.iter().chain(&end).fold(f32::INFINITY, |m, p| m.min(p.z)) * (1.0 - 1e-5),
+                near * (1.0 - 1e-5),
                 (b0, b1),
                 2.0 + extent * (1.0 / (1 << 20) as f32),
                 (min, max),
