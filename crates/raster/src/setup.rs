@@ -22,13 +22,14 @@ pub fn to_fixed(x: f32) -> i64 {
     snap(x * SUBPIXEL_SCALE)
 }
 
-/// `v.round() as i64` (halves away from zero), branch-free.
+/// `v.round() as i64` (halves away from zero), branch-free: `v` plus a half of its
+/// sign is exact in double precision, and the conversion truncates toward zero.
+/// (Truncating in single precision and comparing the remainder with a half gave
+/// the same integers at 1.2x the setup time: `raster_moving/instances`.)
 #[inline]
 fn snap(v: f32) -> i64 {
-    let t = v as i64;
-    // Exact: below 2^24 the truncation is representable, above it `v` is an integer.
-    let frac = v - t as f32;
-    t + i64::from(frac >= 0.5) - i64::from(frac <= -0.5)
+    let v = f64::from(v);
+    (v + 0.5f64.copysign(v)) as i64
 }
 
 /// A sample that a triangle covers: perspective-correct barycentrics of the
@@ -438,14 +439,20 @@ impl EdgePoly {
     /// The three edges (opposite corners 0, 1, 2), or `None` when the triangle's
     /// orientation may change (or it may degenerate) during the interval. `origin`
     /// and `size` are the fixed-point box of both ends (corner and extent).
-    fn all(corners: &[LinearVertex; 3], t0: f32, t1: f32, origin: [i64; 2], size: [i64; 2]) -> Option<[Self; 3]> {
+    fn all(
+        corners: &[LinearVertex; 3],
+        start: &[Vec3; 3],
+        dur: f32,
+        origin: [i64; 2],
+        size: [i64; 2],
+    ) -> Option<[Self; 3]> {
         let s = f64::from(SUBPIXEL_SCALE);
-        let dur = f64::from(t1 - t0);
+        let dur = f64::from(dur);
         let o = [origin[0] as f64, origin[1] as f64];
         // Corners at t0 (relative) and velocities per unit of u, fixed-point units.
         let (mut a, mut v) = ([[0.0f64; 2]; 3], [[0.0f64; 2]; 3]);
         for i in 0..3 {
-            let p = corners[i].at(t0);
+            let p = start[i];
             a[i] = [f64::from(p.x) * s - o[0], f64::from(p.y) * s - o[1]];
             v[i] = [f64::from(corners[i].velocity.x) * s, f64::from(corners[i].velocity.y) * s];
         }
@@ -455,13 +462,6 @@ impl EdgePoly {
         let (p, q, dp, dq) = (sub(a[1], a[0]), sub(a[2], a[0]), sub(v[1], v[0]), sub(v[2], v[0]));
         let (a0, a1, a2) = (cross(p, q), cross(p, dq) + cross(dp, q), cross(dp, dq));
         let area = |u: f64| a0 + u * (a1 + u * a2);
-        let mut extremes = [area(0.0), area(dur), area(0.0)];
-        if a2 != 0.0 {
-            let u = -a1 / (2.0 * a2);
-            if u > 0.0 && u < dur {
-                extremes[2] = area(u);
-            }
-        }
         // Snapping moves each corner coordinate by at most half a unit: an edge
         // function changes by at most half the edge's L1 length plus the L1 distance
         // from its corner to the sample, plus one; both are within the box (grown by
@@ -469,9 +469,22 @@ impl EdgePoly {
         // evaluation over magnitudes up to the box's squared size.
         let reach = (size[0] + size[1]) as f64 + 2.0 * s;
         let margin = 1.5 * reach + 2.0 + reach * reach * 4.0e-6;
-        let sign = if extremes.iter().all(|&x| x > 3.0 * margin) {
+        // The area keeps one sign, by three margins, at both ends and at its
+        // extreme `a0 - a1^2 / (4 a2)` when that lies inside the interval (at
+        // `-a1 / (2 a2)`): compared multiplied through by `4 a2`, without a division.
+        let (begin, finish) = (a0, area(dur));
+        let inside = a1 * a2 < 0.0 && (a1 + 2.0 * a2 * dur) * a2 > 0.0;
+        let sign = if begin > 3.0 * margin && finish > 3.0 * margin {
+            // A minimum inside (a2 > 0) must stay above too.
+            if inside && a2 > 0.0 && 4.0 * a2 * (a0 - 3.0 * margin) <= a1 * a1 {
+                return None;
+            }
             1.0
-        } else if extremes.iter().all(|&x| x < -3.0 * margin) {
+        } else if begin < -3.0 * margin && finish < -3.0 * margin {
+            // A maximum inside (a2 < 0) must stay below too.
+            if inside && a2 < 0.0 && 4.0 * a2 * (a0 + 3.0 * margin) <= a1 * a1 {
+                return None;
+            }
             -1.0
         } else {
             return None;
@@ -531,10 +544,14 @@ impl MovingTriangle {
         for i in 0..3 {
             (start[i], end[i]) = (corners[i].at(t0), corners[i].at(t1));
         }
+        // One branch for all six corners (a branch per test was a quarter of the
+        // setup's time).
+        let mut valid = true;
         for p in start.iter().chain(&end) {
-            if !(p.x.abs() < GUARD_BAND && p.y.abs() < GUARD_BAND && p.z > 0.0 && p.z.is_finite()) {
-                return None;
-            }
+            valid &= (p.x.abs() < GUARD_BAND) & (p.y.abs() < GUARD_BAND) & (p.z > 0.0) & (p.z < f32::INFINITY);
+        }
+        if !valid {
+            return None;
         }
         let mut ends = [[0i64; 2]; 6];
         for (e, p) in ends.iter_mut().zip(start.iter().chain(&end)) {
@@ -566,7 +583,7 @@ impl MovingTriangle {
         for v in b0.iter().chain(&b1) {
             extent = if v.abs() > extent { v.abs() } else { extent };
         }
-        let edges = EdgePoly::all(&corners, t0, t1, min, [max[0] - min[0], max[1] - min[1]]);
+        let edges = EdgePoly::all(&corners, &start, t1 - t0, min, [max[0] - min[0], max[1] - min[1]]);
         let (mut x, mut y, mut dx, mut dy, mut z, mut dz, mut time) =
             ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);
         for (i, c) in corners.iter().enumerate() {
@@ -888,6 +905,38 @@ fn is_top_left(a: [i64; 2], b: [i64; 2]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The double-precision rounding gives the integers of truncating in single
+    /// precision and comparing the remainder with a half, halves away from zero.
+    #[test]
+    fn snap_rounds_halves_away_from_zero() {
+        let reference = |v: f32| {
+            let t = v as i64;
+            let frac = v - t as f32;
+            t + i64::from(frac >= 0.5) - i64::from(frac <= -0.5)
+        };
+        let mut values = vec![0.0f32, -0.0, 0.5, -0.5, 1.5, -1.5, 2.5, -2.5, 0.499_999_97, -0.499_999_97];
+        for e in 0..31 {
+            let p = (1u32 << e) as f32;
+            for v in [p, p + 0.5, p - 0.5, p.next_up(), p.next_down(), p * 0.75 + 0.5] {
+                values.extend([v, -v]);
+            }
+        }
+        let mut x = 0x9e37_79b9u32;
+        for _ in 0..100_000 {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            let v = f32::from_bits(x);
+            if v.is_finite() && v.abs() < GUARD_BAND * SUBPIXEL_SCALE {
+                values.push(v);
+            }
+        }
+        for v in values {
+            assert_eq!(snap(v), reference(v), "{v}");
+        }
+        assert_eq!(snap(f32::NAN), 0);
+    }
 
     fn v(x: f32, y: f32) -> Vec3 {
         Vec3::new(x, y, 1.0)
