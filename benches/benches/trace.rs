@@ -2,7 +2,8 @@
 //! rays from visible hair points toward the scene's lights, with the geometry
 //! moving over the shutter (5 keys, the world keys the renderer places at 4 or more
 //! time slices) and frozen at its centre (one key), and the primary rays that find
-//! those points.
+//! those points. Shadow rays come in two orders: from random pixels (each ray far
+//! from the last) and bucket by bucket, as the renderer traces them.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
@@ -62,6 +63,35 @@ fn primary_rays(scene: &Scene, camera: &Camera, moment: Option<f32>) -> Vec<Ray>
             )
         })
         .collect()
+}
+
+/// Camera rays in the order a renderer shades them: every pixel of 16 buckets of
+/// 32x32 in the middle of the image (where the fur is deepest), bucket by bucket,
+/// in each pixel by pixel, at random shutter times grouped by the quarter of the
+/// shutter they fall in (the renderer's world segments; `moment`: all at `moment`).
+fn bucket_rays(scene: &Scene, camera: &Camera, moment: Option<f32>) -> Vec<Ray> {
+    let scale = WIDTH as f32 * camera.focal_length / camera.horizontal_aperture;
+    let (x0, y0) = (WIDTH / 2 - 64, HEIGHT / 2 - 64);
+    let mut rays: Vec<(u32, u32, Ray)> = (0..PRIMARY_RAYS)
+        .map(|i| {
+            let (bucket, pixel) = (i / 1024, i % 1024);
+            let x = (x0 + (bucket % 4) * 32 + pixel % 32) as f32 + 0.5;
+            let y = (y0 + (bucket / 4) * 32 + pixel / 32) as f32 + 0.5;
+            let time = moment.unwrap_or_else(|| unit(hash(SEED, [i, 1], 0, 2)));
+            let world_from_camera = camera.world_from_camera.eval(camera.shutter_time(scene.frame, f64::from(time)));
+            let direction = Vec3::new((x - 0.5 * WIDTH as f32) / scale, (0.5 * HEIGHT as f32 - y) / scale, -1.0);
+            let ray = Ray::new(
+                world_from_camera.transform_point3(Vec3::ZERO),
+                world_from_camera.transform_vector3(direction),
+                camera.clipping_range[0],
+                f32::INFINITY,
+                time,
+            );
+            (bucket, ((time * 4.0) as u32).min(3), ray)
+        })
+        .collect();
+    rays.sort_by_key(|&(bucket, segment, _)| (bucket, segment));
+    rays.into_iter().map(|(_, _, ray)| ray).collect()
 }
 
 /// From every visible point toward every light, at the primary ray's time, the
@@ -124,6 +154,18 @@ fn bench(c: &mut Criterion) {
                 b.iter(|| primary.iter().filter_map(|r| bvh.closest_hit(black_box(r))).count());
             });
         }
+        // The same kind of rays in a renderer's order (above): neighbouring rays
+        // cross mostly the same nodes, which stay in the caches.
+        let ordered = shadow_rays(&bvh, &bucket_rays(&scene, &camera, moment), &scene.lights, epsilon);
+        eprintln!(
+            "trace/{name}, bucket order: {} shadow rays, {} occluded",
+            ordered.len(),
+            ordered.iter().filter(|r| bvh.occluded(r)).count()
+        );
+        group.throughput(Throughput::Elements(ordered.len() as u64));
+        group.bench_function(BenchmarkId::new("occluded_bucket_order", name), |b| {
+            b.iter(|| ordered.iter().filter(|r| bvh.occluded(black_box(r))).count());
+        });
         group.throughput(Throughput::Elements(triangles as u64));
         group.sample_size(10);
         group.bench_function(BenchmarkId::new("build", name), |b| {
