@@ -110,19 +110,24 @@ impl Bvh {
                 .collect();
             Trees::Static(static_tree(&geometry, build_tree(&prims, valid)))
         } else {
-            // One topology, built over the middle segment, with its boxes at every
-            // key: a build costs a binned SAH sweep per level, the boxes one pass
-            // per key; triangles that are near at the middle of the shutter stay
-            // near over it, so the boxes stay tight.
-            let segment_prims = |s: usize| -> Vec<LinearBounds> {
-                geometry
-                    .triangles()
-                    .par_iter()
-                    .map(|&t| LinearBounds { start: key_bounds(t, s), end: key_bounds(t, s + 1) })
-                    .collect()
-            };
-            let middle = geometry.segment_count() / 2;
-            Trees::Motion(keyed_tree(&geometry, build_tree(&segment_prims(middle), valid)))
+            // One topology, built over the boxes at the middle key (the shutter's
+            // centre for an odd key count), with its boxes at every key: a build
+            // costs a binned SAH sweep per level, the boxes one pass per key;
+            // triangles that are near at the middle of the shutter stay near over
+            // it, so the boxes stay tight. (Built over the middle segment's moving
+            // boxes instead, the `trace` bench's motion build took 20.4-20.8 ms
+            // against 17.9-18.1 and traced no faster: 1.50-1.52 M rays/s against
+            // 1.54 from scattered pixels, 2.50 either way in bucket order.)
+            let middle = geometry.key_count() / 2;
+            let prims: Vec<LinearBounds> = geometry
+                .triangles()
+                .par_iter()
+                .map(|&t| {
+                    let b = key_bounds(t, middle);
+                    LinearBounds { start: b, end: b }
+                })
+                .collect();
+            Trees::Motion(keyed_tree(&geometry, build_tree(&prims, valid)))
         };
         Self { geometry, trees }
     }

@@ -31,12 +31,15 @@
 //!
 //! # Build
 //!
-//! The topology is a binned surface-area-heuristic build over the middle segment
-//! (16 bins per axis, all three axes binned in one pass over the centroids of the
-//! triangles' start and end boxes; Wald, "On fast Construction of SAH-based Bounding
-//! Volume Hierarchies", 2007; subsets of up to 16 triangles are sorted along each
-//! axis and every split between neighbours is costed instead) whose cost is the sum of the start and end boxes'
-//! areas, so a split is good over the whole segment; the boxes at every key are
+//! The topology is a binned surface-area-heuristic build over the triangles' boxes
+//! at the middle key (16 bins per axis, all three axes binned in one pass over the
+//! boxes' centroids; Wald, "On fast Construction of SAH-based Bounding Volume
+//! Hierarchies", 2007; subsets of up to 16 triangles are sorted along each axis and
+//! every split between neighbours is costed instead). The build also takes moving
+//! boxes (a box at each end of a segment, the cost the sum of both ends' areas, so a
+//! split is good over the whole segment); over the middle segment's moving boxes the
+//! `trace` bench's motion tree built 12% slower and traced no faster than over the
+//! middle key's, which are half the bytes to move per level. The boxes at every key are
 //! then computed for that topology (one pass from the leaves up per key, where a
 //! build is a sweep per level: on the 20k-hair fixture, when each segment had its
 //! own tree, reusing one topology cut a regular frame's preparation from 3.7 to 2.0
