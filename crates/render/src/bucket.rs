@@ -46,8 +46,8 @@ struct Scratch {
     /// last pixel counted for it.
     visible_per_triangle: Vec<u32>,
     last_pixel: Vec<u32>,
-    /// The visible samples in the order they are shaded.
-    order: Vec<u32>,
+    /// The visible samples in the order they are shaded, with their sort keys.
+    order: Vec<(u64, u32)>,
 }
 
 /// What the frame-wide cache did, when there was one.
@@ -188,23 +188,29 @@ fn render_bucket(
     let mut node_count = options.level.node_count() as u32;
     let rays = RayCounter::default();
     let mut regular_corners: Option<((u32, usize), Corners, Corners)> = None;
-    // The visible samples in shading order: pixel by pixel, and in regular mode by
-    // world segment first (then pixel by pixel), so that consecutive shadow rays
-    // read the motion tree's boxes at the same two keys. (Undersampled at several
-    // moments, by moment: on `fur_ball_lit` at 4 moments, rays 2.74-2.83 thread-s
-    // against 3.01-3.06 in pixel order, three alternating runs, identical images.)
+    // The visible samples in shading order: by world segment (regular) or by shade
+    // moment (undersampled), so that consecutive shadow rays read the motion tree's
+    // boxes at the same two keys or go through the same moment's tree; then by
+    // triangle, so that consecutive rays leave from neighbouring points of a hair
+    // (the candidates are in scene order); then pixel by pixel. (On
+    // `fur_ball_20k`, triangle before pixel: regular rays 1.78-1.97 thread-s
+    // against 1.96-2.18, undersampled 0.30-0.32 against 0.34-0.36, four alternating
+    // runs, identical images. Undersampled at 4 moments on `fur_ball_lit`, moment
+    // before pixel: rays 2.74-2.83 thread-s against 3.01-3.06.) Keys are computed
+    // once per sample and the sample index breaks ties: the order of a stable sort.
     let mut order = std::mem::take(&mut s.order);
     order.clear();
-    order.extend((0..s.samples.len() as u32).filter(|&i| s.visibility.is_hit(i as usize)));
-    if options.shading == ShadingMode::Regular {
-        order.sort_by_key(|&i| prepared.world_segment(s.samples.time(i as usize)));
-    } else if moments > 1 {
-        // Likewise by the shade moments around each sample: consecutive nodes' rays
-        // then go through the same moment's tree.
-        order.sort_by_key(|&i| prepared.shade_moment_at(s.samples.time(i as usize)).0);
-    }
+    order.extend((0..s.samples.len() as u32).filter(|&i| s.visibility.is_hit(i as usize)).map(|i| {
+        let time = s.samples.time(i as usize);
+        let group = match options.shading {
+            ShadingMode::Regular => prepared.world_segment(time),
+            ShadingMode::Undersampled => prepared.shade_moment_at(time).0,
+        };
+        ((group as u64) << 32 | u64::from(s.visibility.triangle[i as usize]), i)
+    }));
+    order.sort_unstable();
     let spp = s.samples.spp() as usize;
-    for &i in &order {
+    for &(_, i) in &order {
         let (i, p) = (i as usize, i as usize / spp);
         let local = s.visibility.triangle[i];
         let global = candidates[local as usize];
