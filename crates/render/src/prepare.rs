@@ -164,9 +164,17 @@ pub(crate) struct Prepared<'s> {
     vertex_offset: Vec<u32>,
     /// Whether each mesh's vertex paths are linearized.
     linear: Vec<bool>,
-    /// Per global vertex, its knots are `knots[knot_start[v]..knot_start[v + 1]]`.
-    knot_start: Vec<u32>,
-    knots: Vec<Knot>,
+    /// The knots of the linearized vertex paths, in the chunks of [`KNOT_RUN`]
+    /// vertices of one mesh they were fitted in (see [`Self::knots_of`]). Kept
+    /// where the threads wrote them: copying them into one array cost 0.07 s of
+    /// serial time on `fur_ball_20k` (60 MB of fresh pages), about a sixth of its
+    /// prepare time.
+    knot_chunks: Vec<Vec<Knot>>,
+    /// Per mesh, the index of its first chunk.
+    first_chunk: Vec<u32>,
+    /// Per global vertex, where its knots end in its chunk (they start where the
+    /// previous vertex's end, or at 0 for a chunk's first vertex).
+    knot_end: Vec<u32>,
     /// Triangle ids per bucket, ascending.
     pub bins: Vec<Vec<u32>>,
     /// Per bucket, per binned triangle, the first and last slice (key segment) in
@@ -296,8 +304,9 @@ impl<'s> Prepared<'s> {
             triangles: triangles.into(),
             vertex_offset,
             linear: vec![false; scene.meshes.len()],
-            knot_start: Vec::new(),
-            knots: Vec::new(),
+            knot_chunks: Vec::new(),
+            first_chunk: Vec::new(),
+            knot_end: Vec::new(),
             bins: vec![Vec::new(); grid.len()],
             bin_slices: vec![Vec::new(); grid.len()],
             edges: Vec::new(),
@@ -558,8 +567,7 @@ impl<'s> Prepared<'s> {
             }
             return;
         }
-        let g = (self.vertex_offset[mesh] + v) as usize;
-        let knots = &self.knots[self.knot_start[g] as usize..self.knot_start[g + 1] as usize];
+        let knots = self.knots_of(mesh, v);
         for w in knots.windows(2).filter(|w| w[1].slice > first && w[0].slice < end) {
             out.push(piece(w[0].slice, Some(w[0].position), w[1].slice, Some(w[1].position)));
         }
@@ -710,8 +718,7 @@ impl<'s> Prepared<'s> {
         if !self.linear[mesh] {
             return self.exact_position(mesh, v, k);
         }
-        let g = (self.vertex_offset[mesh] + v) as usize;
-        let knots = &self.knots[self.knot_start[g] as usize..self.knot_start[g + 1] as usize];
+        let knots = self.knots_of(mesh, v);
         let mut a = &knots[0];
         for b in &knots[1..] {
             if b.slice > k {
@@ -732,32 +739,33 @@ impl<'s> Prepared<'s> {
             points.fold(empty, |b, p| (b.0.min(p.truncate()), b.1.max(p.truncate())))
         };
         let mut bounds = Vec::with_capacity(*self.vertex_offset.last().unwrap_or(&0) as usize);
-        let mut knot_start: Vec<u32> = Vec::new();
-        let mut knots = Vec::new();
+        let mut knot_chunks: Vec<Vec<Knot>> = Vec::new();
+        let mut first_chunk = Vec::with_capacity(self.scene.meshes.len());
+        let mut knot_end: Vec<u32> = Vec::with_capacity(bounds.capacity());
         let mut still = Vec::with_capacity(bounds.capacity());
-        /// A run of one mesh's vertices, linearized on one thread.
+        /// A run of one mesh's vertices, linearized on one thread: a chunk of knots.
         #[derive(Default)]
         struct Run {
             /// Per vertex, the bounds of its exact path (NaN where it leaves the
             /// depth range).
             bounds: Vec<(Vec2, Vec2)>,
             still: Vec<bool>,
-            /// Per vertex, where its knots start in `knots`.
-            starts: Vec<u32>,
+            /// Per vertex, where its knots end in `knots`.
+            ends: Vec<u32>,
             knots: Vec<Knot>,
             /// Every vertex stays in the depth range.
             valid: bool,
         }
-        // Runs of vertices, linearized in parallel a batch at a time and appended in
+        // Runs of vertices, linearized in parallel a batch at a time and kept in
         // order: the same knots as one thread makes, and no more memory in flight
         // than a batch's.
-        const RUN: usize = 4096;
         const BATCH: usize = 64;
         for (mi, mesh) in self.scene.meshes.iter().enumerate() {
             let n = mesh.points.len();
-            let (first, mesh_knots) = (bounds.len(), knots.len());
+            let (first, mesh_chunks) = (bounds.len(), knot_chunks.len());
+            first_chunk.push(mesh_chunks as u32);
             let mut linear = tolerance > 0.0;
-            let runs = n.div_ceil(RUN);
+            let runs = n.div_ceil(KNOT_RUN);
             for batch in (0..runs).step_by(BATCH) {
                 let this = &*self;
                 let done: Vec<Run> = (batch..runs.min(batch + BATCH))
@@ -765,7 +773,7 @@ impl<'s> Prepared<'s> {
                     .map(|r| {
                         let mut run = Run { valid: true, ..Run::default() };
                         let mut path: Vec<Vec3> = Vec::with_capacity(this.keys as usize);
-                        for v in r * RUN..n.min((r + 1) * RUN) {
+                        for v in r * KNOT_RUN..n.min((r + 1) * KNOT_RUN) {
                             path.clear();
                             let mut valid = true;
                             for k in 0..this.keys {
@@ -780,11 +788,11 @@ impl<'s> Prepared<'s> {
                                 (Vec2::NAN, Vec2::NAN)
                             });
                             run.still.push(valid && path.iter().all(|p| *p == path[0]));
-                            run.starts.push(run.knots.len() as u32);
                             run.valid &= valid;
                             if linear && valid {
                                 fit_path(&path, tolerance, &this.projection, &mut run.knots);
                             }
+                            run.ends.push(run.knots.len() as u32);
                         }
                         run
                     })
@@ -797,33 +805,33 @@ impl<'s> Prepared<'s> {
                     bounds.extend(run.bounds);
                     still.extend(run.still);
                     if linear {
-                        let offset = knots.len() as u32;
-                        knot_start.extend(run.starts.iter().map(|s| offset + s));
-                        knots.extend(run.knots);
+                        knot_end.extend(run.ends);
+                        knot_chunks.push(run.knots);
                     }
                 }
             }
             self.linear[mi] = linear;
             if linear {
                 // Rendered positions are the polyline's: bound those.
-                knot_start.push(knots.len() as u32);
+                let (chunks, ends) = (&knot_chunks, &knot_end);
                 let polyline = |v: usize| {
-                    bound(&mut knots[knot_start[v] as usize..knot_start[v + 1] as usize].iter().map(|k| k.position))
+                    let knots = knots_in(chunks, ends, mesh_chunks as u32, first as u32, v as u32);
+                    bound(&mut knots.iter().map(|k| k.position))
                 };
-                let fitted: Vec<_> = (first..first + n).into_par_iter().map(polyline).collect();
+                let fitted: Vec<_> = (0..n).into_par_iter().map(polyline).collect();
                 bounds[first..first + n].copy_from_slice(&fitted);
-                knot_start.pop();
             } else {
-                // Exact meshes keep empty knot ranges so global indexing still works.
-                knots.truncate(mesh_knots);
-                knot_start.truncate(first);
-                knot_start.extend(std::iter::repeat_n(mesh_knots as u32, n));
+                // Exact meshes keep empty chunks so indexing still works.
+                knot_chunks.truncate(mesh_chunks);
+                knot_chunks.resize_with(mesh_chunks + runs, Vec::new);
+                knot_end.truncate(first);
+                knot_end.resize(first + n, 0);
             }
         }
-        knot_start.push(knots.len() as u32);
         self.still = still;
-        self.knot_start = knot_start;
-        self.knots = knots;
+        self.knot_chunks = knot_chunks;
+        self.first_chunk = first_chunk;
+        self.knot_end = knot_end;
         bounds
     }
 
@@ -873,7 +881,7 @@ impl<'s> Prepared<'s> {
                         let Some((cols, rows)) = this.grid.overlapping(lo - reach, hi + reach) else { continue };
                         let keyed = this.linear[tri.mesh as usize] && !clipped && last > 0;
                         if keyed {
-                            this.run_boxes(base, tri.vertices, &mut runs);
+                            this.run_boxes(tri.mesh as usize, tri.vertices, &mut runs);
                         }
                         for r in rows {
                             for c in cols.clone() {
@@ -900,16 +908,12 @@ impl<'s> Prepared<'s> {
         }
     }
 
-    /// The runs of keys in which the corners `vertices` (of the mesh whose first
-    /// global vertex is `base`, linearized) all move linearly, each with the raster
+    /// The runs of keys in which the corners `vertices` (of `mesh`, linearized) all move linearly, each with the raster
     /// box of the corners at its two ends (which bounds them all run long), into
     /// `runs` as (first key, last key, box): the runs the buckets build.
-    fn run_boxes(&self, base: usize, vertices: [u32; 3], runs: &mut Vec<(u32, u32, (Vec2, Vec2))>) {
+    fn run_boxes(&self, mesh: usize, vertices: [u32; 3], runs: &mut Vec<(u32, u32, (Vec2, Vec2))>) {
         runs.clear();
-        let knots = vertices.map(|v| {
-            let g = base + v as usize;
-            &self.knots[self.knot_start[g] as usize..self.knot_start[g + 1] as usize]
-        });
+        let knots = vertices.map(|v| self.knots_of(mesh, v));
         let mut cursor = [0usize; 3];
         let at = |cursor: &[usize; 3], k: u32| {
             let mut b = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
@@ -972,7 +976,13 @@ impl<'s> Prepared<'s> {
     }
 
     pub fn linear_segments(&self) -> u64 {
-        self.knots.len() as u64 - self.linearized_vertices()
+        self.knot_chunks.iter().map(|c| c.len() as u64).sum::<u64>() - self.linearized_vertices()
+    }
+
+    /// The knots of vertex `v` of a linearized `mesh` (empty for other meshes).
+    #[inline]
+    fn knots_of(&self, mesh: usize, v: u32) -> &[Knot] {
+        knots_in(&self.knot_chunks, &self.knot_end, self.first_chunk[mesh], self.vertex_offset[mesh], v)
     }
 }
 
@@ -1002,6 +1012,19 @@ fn segment_at(u: f32, keys: usize) -> (usize, f32) {
 
 pub(crate) fn key_time(k: u32, count: u32) -> f32 {
     if count < 2 { 0.0 } else { k as f32 / (count - 1) as f32 }
+}
+
+/// Vertices per chunk of knots (see [`Prepared::knots_of`]): a run linearized on one
+/// thread.
+const KNOT_RUN: usize = 4096;
+
+/// The knots of vertex `v` of the mesh whose chunks start at `first_chunk` and whose
+/// first global vertex is `base`, in `chunks` and `ends` (see [`Prepared::knots_of`]).
+#[inline]
+fn knots_in<'k>(chunks: &'k [Vec<Knot>], ends: &[u32], first_chunk: u32, base: u32, v: u32) -> &'k [Knot] {
+    let g = (base + v) as usize;
+    let start = if v as usize % KNOT_RUN == 0 { 0 } else { ends[g - 1] as usize };
+    &chunks[first_chunk as usize + v as usize / KNOT_RUN][start..ends[g] as usize]
 }
 
 /// Greedy fit of the fewest knots (a subset of the slice samples, first and last
