@@ -46,7 +46,7 @@ pub struct RenderArgs {
     /// Bucket size in pixels.
     #[arg(long = "bucket", default_value_t = 32)]
     pub(crate) bucket: u32,
-    /// Worker threads (default: all cores).
+    /// Worker threads for the preparation and the buckets (default: all cores).
     #[arg(long)]
     pub(crate) threads: Option<usize>,
     /// Shading mode.

@@ -126,7 +126,7 @@ pub struct RenderOptions {
     pub time_slices: u32,
     /// Bucket edge in pixels.
     pub bucket_size: u32,
-    /// Worker threads; `None` for all cores.
+    /// Worker threads of the preparation and the buckets; `None` for all cores.
     pub threads: Option<usize>,
     pub shading: ShadingMode,
     /// The undersampling level when `shading_rate` is `None` (the original's fixed
@@ -245,13 +245,14 @@ pub fn render(
     let start = Instant::now();
     check_options(options)?;
     scene.validate()?;
-    let prepared = prepare::Prepared::new(scene, options)?;
-    let prepare_seconds = start.elapsed().as_secs_f64();
-
-    let render_start = Instant::now();
+    // One pool for the preparation and the buckets: `threads` bounds both.
     let threads = options.threads.unwrap_or(0);
     let pool =
         rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|_| RenderError::Threads(threads))?;
+    let prepared = pool.install(|| prepare::Prepared::new(scene, options))?;
+    let prepare_seconds = start.elapsed().as_secs_f64();
+
+    let render_start = Instant::now();
     let (film, bucket_stats, frame_cache) = pool.install(|| bucket::render_buckets(&prepared, options, progress));
     let render_seconds = render_start.elapsed().as_secs_f64();
 
