@@ -63,6 +63,34 @@ fn bench(c: &mut Criterion) {
             });
         });
     }
+    // Still triangles as the renderer instances them: one instance over the whole
+    // shutter, tested against every sample of each pixel it reaches (`slice: None`;
+    // the per-slice instances above are what it builds only for pieces clipped at
+    // the camera's near or far plane).
+    for spp in [16u32, 64] {
+        let mut samples = SampleSet::default();
+        samples.generate(region, spp, spp, 1);
+        let setups: Vec<TriangleSetup> = tris.iter().filter_map(|t| TriangleSetup::new(*t)).collect();
+        let mut visibility = Visibility::default();
+        let mut tests = vec![0u32; region.area()];
+        visibility.reset(samples.len());
+        let per_pass: u64 = setups
+            .iter()
+            .enumerate()
+            .map(|(i, s)| samples.rasterize_mapped(s, None, i as u32, None, &mut visibility, &mut tests))
+            .sum();
+        group.throughput(Throughput::Elements(per_pass));
+        group.bench_with_input(BenchmarkId::new("hair_still", spp), &spp, |b, _| {
+            b.iter(|| {
+                visibility.reset(samples.len());
+                let mut n = 0;
+                for (i, s) in setups.iter().enumerate() {
+                    n += samples.rasterize_mapped(s, None, i as u32, None, &mut visibility, &mut tests);
+                }
+                n
+            });
+        });
+    }
     group.finish();
 
     // Time-continuous: the same hair triangles moving 2 px (a slow run) or 8 px (a
