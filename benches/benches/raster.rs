@@ -37,59 +37,34 @@ fn bench(c: &mut Criterion) {
     });
     group.finish();
 
+    // `hair_spp`: each triangle one instance of one time slice (slice `i % spp`),
+    // tested against that slice's sample of each pixel it reaches. `hair_still`: as
+    // the renderer tests a triangle that does not move, one instance over the whole
+    // shutter against every sample of each pixel (per-slice instances are what it
+    // builds only for pieces clipped at the camera's near or far plane).
     let mut group = c.benchmark_group("raster_sample_tests");
-    for spp in [16u32, 64] {
-        let mut samples = SampleSet::default();
-        samples.generate(region, spp, spp, 1);
-        let setups: Vec<TriangleSetup> = tris.iter().filter_map(|t| TriangleSetup::new(*t)).collect();
-        let mut visibility = Visibility::default();
-        let mut tests = vec![0u32; region.area()];
-        // Count the sample tests one pass makes, for the throughput.
-        visibility.reset(samples.len());
-        let per_pass: u64 = setups
-            .iter()
-            .enumerate()
-            .map(|(i, s)| samples.rasterize(s, i as u32 % spp, i as u32, &mut visibility, &mut tests))
-            .sum();
-        group.throughput(Throughput::Elements(per_pass));
-        group.bench_with_input(BenchmarkId::new("hair_spp", spp), &spp, |b, &spp| {
-            b.iter(|| {
+    for (name, per_slice) in [("hair_spp", true), ("hair_still", false)] {
+        for spp in [16u32, 64] {
+            let mut samples = SampleSet::default();
+            samples.generate(region, spp, spp, 1);
+            let setups: Vec<TriangleSetup> = tris.iter().filter_map(|t| TriangleSetup::new(*t)).collect();
+            let mut visibility = Visibility::default();
+            let mut tests = vec![0u32; region.area()];
+            let pass = |visibility: &mut Visibility, tests: &mut [u32]| -> u64 {
                 visibility.reset(samples.len());
-                let mut n = 0;
-                for (i, s) in setups.iter().enumerate() {
-                    n += samples.rasterize(s, i as u32 % spp, i as u32, &mut visibility, &mut tests);
-                }
-                n
+                let slice = |i: usize| per_slice.then_some(i as u32 % spp);
+                setups
+                    .iter()
+                    .enumerate()
+                    .map(|(i, s)| samples.rasterize_mapped(s, slice(i), i as u32, None, visibility, tests))
+                    .sum()
+            };
+            // One pass counts the sample tests, for the throughput.
+            group.throughput(Throughput::Elements(pass(&mut visibility, &mut tests)));
+            group.bench_with_input(BenchmarkId::new(name, spp), &spp, |b, _| {
+                b.iter(|| pass(&mut visibility, &mut tests));
             });
-        });
-    }
-    // Still triangles as the renderer instances them: one instance over the whole
-    // shutter, tested against every sample of each pixel it reaches (`slice: None`;
-    // the per-slice instances above are what it builds only for pieces clipped at
-    // the camera's near or far plane).
-    for spp in [16u32, 64] {
-        let mut samples = SampleSet::default();
-        samples.generate(region, spp, spp, 1);
-        let setups: Vec<TriangleSetup> = tris.iter().filter_map(|t| TriangleSetup::new(*t)).collect();
-        let mut visibility = Visibility::default();
-        let mut tests = vec![0u32; region.area()];
-        visibility.reset(samples.len());
-        let per_pass: u64 = setups
-            .iter()
-            .enumerate()
-            .map(|(i, s)| samples.rasterize_mapped(s, None, i as u32, None, &mut visibility, &mut tests))
-            .sum();
-        group.throughput(Throughput::Elements(per_pass));
-        group.bench_with_input(BenchmarkId::new("hair_still", spp), &spp, |b, _| {
-            b.iter(|| {
-                visibility.reset(samples.len());
-                let mut n = 0;
-                for (i, s) in setups.iter().enumerate() {
-                    n += samples.rasterize_mapped(s, None, i as u32, None, &mut visibility, &mut tests);
-                }
-                n
-            });
-        });
+        }
     }
     group.finish();
 

@@ -1023,7 +1023,7 @@ const KNOT_RUN: usize = 4096;
 #[inline]
 fn knots_in<'k>(chunks: &'k [Vec<Knot>], ends: &[u32], first_chunk: u32, base: u32, v: u32) -> &'k [Knot] {
     let g = (base + v) as usize;
-    let start = if v as usize % KNOT_RUN == 0 { 0 } else { ends[g - 1] as usize };
+    let start = if (v as usize).is_multiple_of(KNOT_RUN) { 0 } else { ends[g - 1] as usize };
     &chunks[first_chunk as usize + v as usize / KNOT_RUN][start..ends[g] as usize]
 }
 
