@@ -92,42 +92,19 @@ impl Bvh {
     /// left out.
     #[must_use]
     pub fn build(geometry: MotionTriangles) -> Self {
-        let count = geometry.triangle_count() as u32;
-        let valid: Vec<u32> = (0..count).into_par_iter().filter(|&i| geometry.is_finite(i)).collect();
-        let v = geometry.vertex_count();
-        let p = geometry.positions();
-        let key_bounds = |t: [u32; 3], key: usize| {
-            Aabb::of(&[p[key * v + t[0] as usize], p[key * v + t[1] as usize], p[key * v + t[2] as usize]])
-        };
+        // With several keys: one topology, built over the boxes at the middle key
+        // (the shutter's centre for an odd key count), with its boxes at every key:
+        // a build costs a binned SAH sweep per level, the boxes one pass per key;
+        // triangles that are near at the middle of the shutter stay near over it,
+        // so the boxes stay tight. (Built over the middle segment's moving boxes
+        // instead, the `trace` bench's motion build took 20.4-20.8 ms against
+        // 17.9-18.1 and traced no faster: 1.50-1.52 M rays/s against 1.54 from
+        // scattered pixels, 2.50 either way in bucket order.)
+        let topology = middle_topology(&geometry);
         let trees = if geometry.key_count() == 1 {
-            let prims: Vec<LinearBounds> = geometry
-                .triangles()
-                .par_iter()
-                .map(|&t| {
-                    let b = key_bounds(t, 0);
-                    LinearBounds { start: b, end: b }
-                })
-                .collect();
-            Trees::Static(static_tree(&geometry, build_tree(&prims, valid)))
+            Trees::Static(static_tree(&geometry, topology))
         } else {
-            // One topology, built over the boxes at the middle key (the shutter's
-            // centre for an odd key count), with its boxes at every key: a build
-            // costs a binned SAH sweep per level, the boxes one pass per key;
-            // triangles that are near at the middle of the shutter stay near over
-            // it, so the boxes stay tight. (Built over the middle segment's moving
-            // boxes instead, the `trace` bench's motion build took 20.4-20.8 ms
-            // against 17.9-18.1 and traced no faster: 1.50-1.52 M rays/s against
-            // 1.54 from scattered pixels, 2.50 either way in bucket order.)
-            let middle = geometry.key_count() / 2;
-            let prims: Vec<LinearBounds> = geometry
-                .triangles()
-                .par_iter()
-                .map(|&t| {
-                    let b = key_bounds(t, middle);
-                    LinearBounds { start: b, end: b }
-                })
-                .collect();
-            Trees::Motion(keyed_tree(&geometry, build_tree(&prims, valid)))
+            Trees::Motion(keyed_tree(&geometry, topology))
         };
         Self { geometry, trees }
     }
@@ -143,20 +120,8 @@ impl Bvh {
     /// None in practice: each key's geometry is `geometry`'s, which is valid; the
     /// check is [`MotionTriangles::new`]'s.
     pub fn build_moments(geometry: &MotionTriangles) -> Result<Vec<Self>, crate::TraceError> {
-        let count = geometry.triangle_count() as u32;
-        let ids: Vec<u32> = (0..count).into_par_iter().filter(|&i| geometry.is_finite(i)).collect();
-        let (v, keys) = (geometry.vertex_count(), geometry.key_count());
-        let p = geometry.positions();
-        let middle = keys / 2;
-        let prims: Vec<LinearBounds> = geometry
-            .triangles()
-            .par_iter()
-            .map(|t| {
-                let b = Aabb::of(&t.map(|i| p[middle * v + i as usize]));
-                LinearBounds { start: b, end: b }
-            })
-            .collect();
-        moment_trees(geometry, build_tree(&prims, ids))
+        let (v, p) = (geometry.vertex_count(), geometry.positions());
+        moment_trees(geometry, middle_topology(geometry))
             .into_iter()
             .enumerate()
             .map(|(k, tree)| {
@@ -268,6 +233,23 @@ struct Collapsed {
     root: u32,
     depth: u32,
     ids: Vec<u32>,
+}
+
+/// The topology of `geometry`'s trees: built over the triangles finite at every
+/// key, with their boxes at the middle key (the only one of a static geometry).
+fn middle_topology(geometry: &MotionTriangles) -> Collapsed {
+    let count = geometry.triangle_count() as u32;
+    let valid: Vec<u32> = (0..count).into_par_iter().filter(|&i| geometry.is_finite(i)).collect();
+    let (v, p, middle) = (geometry.vertex_count(), geometry.positions(), geometry.key_count() / 2);
+    let prims: Vec<LinearBounds> = geometry
+        .triangles()
+        .par_iter()
+        .map(|t| {
+            let b = Aabb::of(&t.map(|i| p[middle * v + i as usize]));
+            LinearBounds { start: b, end: b }
+        })
+        .collect();
+    build_tree(&prims, valid)
 }
 
 /// Builds one tree over the triangles `ids` with bounds `prims[id]`.
