@@ -191,8 +191,12 @@ fn render_bucket(
     // The visible samples in shading order: by world segment (regular) or by shade
     // moment (undersampled), so that consecutive shadow rays read the motion tree's
     // boxes at the same two keys or go through the same moment's tree; then by
-    // triangle, so that consecutive rays leave from neighbouring points of a hair
-    // (the candidates are in scene order); then pixel by pixel. (On
+    // triangle, in the shadow trees' leaf order, so that consecutive rays leave
+    // from neighbouring points and cross mostly the same nodes (a ray's time is
+    // mostly spent waiting for nodes and leaves to arrive from memory: in `perf`,
+    // the first load of each is two thirds of a regular frame's ray samples); then
+    // pixel by pixel. (Leaf order against scene order, regular: rays 1.35-1.52
+    // thread-s against 1.58-1.74, four alternating runs. On
     // `fur_ball_20k`, triangle before pixel: regular rays 1.78-1.97 thread-s
     // against 1.96-2.18, undersampled 0.30-0.32 against 0.34-0.36, four alternating
     // runs, identical images. Undersampled at 4 moments on `fur_ball_lit`, moment
@@ -206,7 +210,10 @@ fn render_bucket(
             ShadingMode::Regular => prepared.world_segment(time),
             ShadingMode::Undersampled => prepared.shade_moment_at(time).0,
         };
-        ((group as u64) << 32 | u64::from(s.visibility.triangle[i as usize]), i)
+        let local = s.visibility.triangle[i as usize];
+        let ranked = |bvh: &crate::shadow::ShadowBvh| bvh.rank.get(*candidates.get(local as usize)? as usize).copied();
+        let place = prepared.shadows.as_ref().and_then(ranked).unwrap_or(local);
+        ((group as u64) << 32 | u64::from(place), i)
     }));
     order.sort_unstable();
     let spp = s.samples.spp() as usize;

@@ -80,6 +80,10 @@ pub(crate) struct ShadowInputs<'a, 's> {
 #[derive(Debug)]
 pub(crate) struct ShadowBvh {
     trees: Vec<Bvh>,
+    /// Per scene triangle, its place in the trees' leaf order (they share one
+    /// topology): shading in this order sends consecutive rays from neighbouring
+    /// points. Triangles the trees leave out come last.
+    pub rank: Vec<u32>,
     /// Rays start this far from the surface (along the normal and the ray), against
     /// self-intersection: a millionth of the scene's extent.
     pub epsilon: f32,
@@ -102,6 +106,7 @@ impl ShadowBvh {
                 t.vertices.map(|v| base + v)
             })
             .collect();
+        let triangles_len = triangles.len();
         let positions_at = |frames: &[&crate::prepare::MeshFrame<'_>], out: &mut Vec<Vec3>| {
             for (m, f) in frames.iter().enumerate() {
                 for v in 0..scene.meshes[m].points.len() {
@@ -142,12 +147,25 @@ impl ShadowBvh {
             };
         }
         let size = if extent.0.x <= extent.1.x { (extent.1 - extent.0).max_element() } else { 0.0 };
-        Ok(Self { trees, epsilon: 1e-6 * size.max(1e-3) })
+        let mut rank = vec![u32::MAX; triangles_len];
+        let mut placed = 0u32;
+        for id in trees.first().into_iter().flat_map(Bvh::leaf_order) {
+            if let Some(r) = rank.get_mut(id as usize) {
+                *r = placed;
+                placed += 1;
+            }
+        }
+        // The triangles left out after the others, in id order (each its own place,
+        // so a triangle's samples stay together).
+        for (id, r) in rank.iter_mut().enumerate().filter(|(_, r)| **r == u32::MAX) {
+            *r = placed.saturating_add(id as u32);
+        }
+        Ok(Self { trees, rank, epsilon: 1e-6 * size.max(1e-3) })
     }
 
-    /// Bytes the hierarchies hold.
+    /// Bytes the hierarchies hold, with the leaf ranks.
     pub fn bytes(&self) -> usize {
-        self.trees.iter().map(Bvh::bytes).sum()
+        self.trees.iter().map(Bvh::bytes).sum::<usize>() + self.rank.capacity() * size_of::<u32>()
     }
 }
 

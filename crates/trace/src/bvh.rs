@@ -148,6 +148,17 @@ impl Bvh {
             }
     }
 
+    /// The triangles the tree holds, in the order of its leaves (depth first): an
+    /// order in which consecutive triangles are near one another, so rays leaving
+    /// from them in this order cross mostly the same nodes.
+    pub fn leaf_order(&self) -> impl Iterator<Item = u32> + '_ {
+        let ids = match &self.trees {
+            Trees::Static(t) => &t.ids,
+            Trees::Motion(t) => &t.ids,
+        };
+        ids.iter().copied().filter(|&id| id != u32::MAX)
+    }
+
     /// The deepest tree's depth in eight-wide levels (0 when there is nothing to
     /// hit, 1 for a lone leaf).
     #[must_use]

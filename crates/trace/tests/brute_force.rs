@@ -177,9 +177,11 @@ fn non_finite_triangles_are_never_hit() {
         assert_eq!(hit.triangle, 1);
         assert!((hit.t - 2.0).abs() < 1e-6);
     }
+    assert_eq!(bvh.leaf_order().collect::<Vec<_>>(), [1], "the left-out triangle is not in the leaf order");
     let everything_bad = MotionTriangles::fixed(vec![Vec3::INFINITY; 3], vec![[0, 1, 2]]).expect("valid");
     let bvh = Bvh::build(everything_bad);
     assert_eq!(bvh.depth(), 0);
+    assert_eq!(bvh.leaf_order().count(), 0);
     assert!(!bvh.occluded(&up(0.0)));
 }
 
@@ -241,4 +243,24 @@ fn bvh_is_sync_and_queries_in_parallel() {
     });
     assert_eq!(serial, parallel);
     assert!(bvh.bytes() > 0);
+}
+
+#[test]
+fn leaf_order_holds_every_triangle_once_and_neighbours_together() {
+    let mut rng = Rng(7);
+    for keys in [1, 5] {
+        let g = geometry(keys, 3000, &mut rng);
+        let bvh = Bvh::build(g.clone());
+        let order: Vec<u32> = bvh.leaf_order().collect();
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        sorted.dedup();
+        assert_eq!(sorted.len(), order.len(), "each triangle once");
+        let finite: Vec<u32> = (0..g.triangle_count() as u32).filter(|&i| g.is_finite(i)).collect();
+        assert_eq!(sorted, finite, "every finite triangle");
+        // Consecutive triangles of the order lie closer together than consecutive ids.
+        let centre = |i: u32| g.triangle_at(i, 0.5).map_or(Vec3::ZERO, |t| (t[0] + t[1] + t[2]) / 3.0);
+        let walk = |ids: &[u32]| ids.windows(2).map(|w| centre(w[0]).distance(centre(w[1]))).sum::<f32>();
+        assert!(walk(&order) < 0.5 * walk(&finite), "{} against {}", walk(&order), walk(&finite));
+    }
 }
