@@ -200,7 +200,7 @@ impl Light {
     /// Whether one sample is exact: parallel rays or a point.
     #[must_use]
     pub fn is_delta(&self) -> bool {
-        match self.clone() {
+        match *self {
             Self::Distant { half_angle, .. } => half_angle <= 0.0,
             Self::Sphere { radius, point, .. } => point || radius <= 0.0,
             Self::Rect { .. } | Self::Disk { .. } | Self::Cylinder { .. } | Self::Dome { .. } => false,
@@ -211,7 +211,7 @@ impl Light {
     /// dome lights).
     #[must_use]
     pub fn area(&self) -> f32 {
-        match self.clone() {
+        match *self {
             Self::Distant { .. } | Self::Dome { .. } => 0.0,
             Self::Sphere { radius, .. } => 4.0 * PI * radius * radius,
             Self::Rect { u, v, .. } => 4.0 * u.cross(v).length(),
@@ -309,7 +309,7 @@ impl Light {
     /// facing it; [`Light::sample`] is the unbiased estimate for the others.
     #[must_use]
     pub fn incident(&self, p: Vec3) -> Option<Incident> {
-        match self.clone() {
+        match *self {
             Self::Distant { direction, radiance, shadows, .. } => {
                 Some(Incident { direction: -direction, irradiance: radiance, distance: f32::INFINITY, shadows })
             }
@@ -331,7 +331,7 @@ impl Light {
                     shadows,
                 })
             }
-            Self::Rect { center, u, v, radiance, map: Some(map), normalize, shadows } => {
+            Self::Rect { center, u, v, radiance, map: Some(ref map), normalize, shadows } => {
                 // The whole face from its centre: the map by its mean.
                 let n = -u.cross(v).normalize_or_zero();
                 let radiance = self.surface_radiance(radiance * map.mean(), normalize);
@@ -355,10 +355,10 @@ impl Light {
                 let intensity = radiance * (self.area() / PI);
                 Some(Incident { direction: d / dist, irradiance: intensity / dist2, distance: dist, shadows })
             }
-            Self::Dome { radiance, map, rotation, shadows } => {
+            Self::Dome { radiance, ref map, rotation, shadows } => {
                 // A facing surface under a uniform dome receives pi L from its
                 // hemisphere; straight up stands in for it (a map by its mean).
-                let mean = map.map_or(Vec3::ONE, |m| m.mean());
+                let mean = map.as_ref().map_or(Vec3::ONE, |m| m.mean());
                 Some(Incident {
                     direction: rotation * Vec3::Y,
                     irradiance: radiance * mean * PI,
@@ -378,7 +378,7 @@ impl Light {
         if self.is_delta() {
             return self.incident(p);
         }
-        match self.clone() {
+        match *self {
             Self::Distant { direction, radiance, half_angle, shadows } => {
                 // Uniform in the cone: the irradiance is spread over its directions.
                 let w = cone(-direction, half_angle.cos(), u);
@@ -400,13 +400,13 @@ impl Light {
                 let t = b - (b * b - dist2 + radius * radius).max(0.0).sqrt();
                 Some(Incident { direction: w, irradiance: radiance * (TAU * (1.0 - cos_max)), distance: t, shadows })
             }
-            Self::Rect { center, u: a, v: b, radiance, map, normalize, shadows } => {
+            Self::Rect { center, u: a, v: b, radiance, ref map, normalize, shadows } => {
                 // Uniform over the face, the map's texel at the point scaling its
                 // radiance (so the mean over samples stays the face's integral).
                 let (x, y) = (2.0 * u[0] - 1.0, 2.0 * u[1] - 1.0);
                 let q = center + a * x + b * y;
                 let n = -a.cross(b).normalize_or_zero();
-                let radiance = map.map_or(radiance, |m| radiance * m.eval(x, y));
+                let radiance = map.as_ref().map_or(radiance, |m| radiance * m.eval(x, y));
                 area_sample(p, q, n, self.area(), self.surface_radiance(radiance, normalize), shadows)
             }
             Self::Disk { center, u: a, v: b, radiance, normalize, shadows } => {
@@ -423,7 +423,7 @@ impl Light {
                     .normalize_or_zero();
                 area_sample(p, q, n, self.area(), self.surface_radiance(radiance, normalize), shadows)
             }
-            Self::Dome { radiance, map: Some(map), rotation, shadows } => {
+            Self::Dome { radiance, map: Some(ref map), rotation, shadows } => {
                 // The map's own importance: radiance over the density of the direction.
                 let (d, texel, pdf) = map.sample(u);
                 (pdf > 0.0).then(|| Incident {
