@@ -192,10 +192,9 @@ fn render_bucket(
     // moment (undersampled), so that consecutive shadow rays read the motion tree's
     // boxes at the same two keys or go through the same moment's tree; then by
     // triangle, in the shadow trees' leaf order, so that consecutive rays leave
-    // from neighbouring points and cross mostly the same nodes (a ray's time is
-    // mostly spent waiting for nodes and leaves to arrive from memory: in `perf`,
-    // the first load of each is two thirds of a regular frame's ray samples); then
-    // pixel by pixel. (Leaf order against scene order, regular: rays 1.35-1.52
+    // from neighbouring points and cross mostly the same nodes, still in cache (in
+    // `perf`, the first load of a node's planes or a leaf's packets is two thirds
+    // of a regular frame's ray samples); then pixel by pixel. (Leaf order against scene order, regular: rays 1.35-1.52
     // thread-s against 1.58-1.74, four alternating runs. On
     // `fur_ball_20k`, triangle before pixel: regular rays 1.78-1.97 thread-s
     // against 1.96-2.18, undersampled 0.30-0.32 against 0.34-0.36, four alternating
