@@ -194,8 +194,10 @@ fn render_bucket(
     // triangle, in the shadow trees' leaf order, so that consecutive rays leave
     // from neighbouring points and cross mostly the same nodes, still in cache (in
     // `perf`, the first load of a node's planes or a leaf's packets is two thirds
-    // of a regular frame's ray samples); then pixel by pixel. (Leaf order against scene order, regular: rays 1.35-1.52
-    // thread-s against 1.58-1.74, four alternating runs. On
+    // of a regular frame's ray samples); then pixel by pixel. (Leaf order against
+    // scene order, on rays written out from a regular render of `fur_ball_20k`:
+    // 1.21-1.28 M rays/s against 1.16-1.19, and 9% fewer first-level cache misses
+    // in `cachegrind`. On
     // `fur_ball_20k`, triangle before pixel: regular rays 1.78-1.97 thread-s
     // against 1.96-2.18, undersampled 0.30-0.32 against 0.34-0.36, four alternating
     // runs, identical images. Undersampled at 4 moments on `fur_ball_lit`, moment
