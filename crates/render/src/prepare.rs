@@ -908,9 +908,10 @@ impl<'s> Prepared<'s> {
         }
     }
 
-    /// The runs of keys in which the corners `vertices` (of `mesh`, linearized) all move linearly, each with the raster
-    /// box of the corners at its two ends (which bounds them all run long), into
-    /// `runs` as (first key, last key, box): the runs the buckets build.
+    /// The runs of keys in which the corners `vertices` (of `mesh`, linearized) all
+    /// move linearly, each with the raster box of the corners at its two ends (which
+    /// bounds them all run long), into `runs` as (first key, last key, box): the
+    /// runs the buckets build.
     fn run_boxes(&self, mesh: usize, vertices: [u32; 3], runs: &mut Vec<(u32, u32, (Vec2, Vec2))>) {
         runs.clear();
         let knots = vertices.map(|v| self.knots_of(mesh, v));
