@@ -386,7 +386,7 @@ impl SampleSet {
         let px1 = ((swept.max[0] >> shift) as i32).min(r.x1 - 1);
         let py1 = ((swept.max[1] >> shift) as i32).min(r.y1 - 1);
         let n = self.spp as f32;
-        let last = self.spp as i32 - 1;
+        let last_f = (self.spp - 1) as f32;
         let mut tests = 0u64;
         if visibility.far.len() != r.area() {
             visibility.far.clear();
@@ -410,7 +410,9 @@ impl SampleSet {
         // gathered once and only its own test changes its depth, so the hits are
         // those of testing them where they are found.
         let mut gathered = Gathered::default();
-        for py in py0..=py1 {
+        // (Half-open ranges and slices: inclusive ranges and indexed reads cost a
+        // fifth of this loop's instructions in `callgrind`.)
+        for py in py0..py1 + 1 {
             let row = i64::from(py) << shift;
             // When the box reaches the row, then (per pixel) the pixel: the edge
             // functions decide per sample.
@@ -424,7 +426,7 @@ impl SampleSet {
             } else {
                 (px0, px1)
             };
-            for px in sx0..=sx1 {
+            for px in sx0..sx1 + 1 {
                 let p = self.pixel_index(px, py);
                 // Every sample of the pixel already nearer: nothing to do here.
                 if visibility.far[p] <= swept.near {
@@ -438,20 +440,44 @@ impl SampleSet {
                 // Rounding of the bounds: a millionth of the shutter either side.
                 let (ta, tb) = (swept.t0 + l - 1e-6, swept.t0 + h + 1e-6);
                 // The strata of [ta, tb] (sample j has its time in [j / n, (j + 1) / n)).
-                let j0 = ((ta * n) as i32).clamp(0, last);
-                let j1 = ((tb * n) as i32).clamp(0, last);
+                // (Clamped with plain comparisons, which map NaN as `max`, `min`
+                // and `as` do, and are fewer instructions.)
+                let clamp = |v: f32| {
+                    let v = if v > 0.0 { v } else { 0.0 };
+                    // (Through `i32`: the saturating conversion to `usize` is ten
+                    // times the instructions.)
+                    (if v < last_f { v } else { last_f }) as i32 as usize
+                };
+                let (j0, j1) = (clamp(ta * n), clamp(tb * n));
                 let first = p * self.spp as usize;
-                let (ta, tb) = (ta.max(swept.t0), tb.min(swept.t1));
-                for i in first + j0 as usize..first + (j1 + 1).max(j0) as usize {
+                let ta = if ta > swept.t0 { ta } else { swept.t0 };
+                let tb = if tb < swept.t1 { tb } else { swept.t1 };
+                let (start, end) = (first + j0, first + (j1 + 1).max(j0));
+                // Room for all of them first: then they are gathered without a
+                // test per sample (hits do not depend on where a batch ends).
+                if gathered.len + (end - start) > Gathered::CAPACITY {
+                    tests += self.test_gathered(group, &mut gathered, visibility, tests_per_pixel);
+                }
+                if end - start > Gathered::CAPACITY {
+                    // More strata than a batch holds (thousands of samples per
+                    // pixel): a batch at a time.
+                    for i in start..end {
+                        let t = self.time[i];
+                        let keep = (t >= ta) & (t <= tb) & (t < swept.t1) & (visibility.depth[i] > swept.near);
+                        gathered.push(i as u32, p as u32, keep);
+                        if gathered.full() {
+                            tests += self.test_gathered(group, &mut gathered, visibility, tests_per_pixel);
+                        }
+                    }
+                    continue;
+                }
+                for i in start..end {
                     // Inside the pixel's interval and the instance's (half-open), and
                     // not already nearer than every member (early depth rejection,
                     // exact).
                     let t = self.time[i];
                     let keep = (t >= ta) & (t <= tb) & (t < swept.t1) & (visibility.depth[i] > swept.near);
                     gathered.push(i as u32, p as u32, keep);
-                    if gathered.full() {
-                        tests += self.test_gathered(group, &mut gathered, visibility, tests_per_pixel);
-                    }
                 }
             }
         }

@@ -382,21 +382,27 @@ impl SweptBox {
     pub fn axis_times(&self, axis: usize, lo: f32, hi: f32, l: f32, h: f32) -> (f32, f32) {
         let (mut l, mut h) = (l, h);
         let m = self.slack;
+        // Plain comparisons, not `min` and `max`: `l` and `h` start finite and a NaN
+        // bound is never taken either way, in fewer instructions.
         // The box's low side: box0 + d u <= hi + m.
         let (d, c) = (self.dbox[axis], hi + m - self.box0[axis]);
         if d > 0.0 {
-            h = h.min(c * self.inv_dbox[axis]);
+            let v = c * self.inv_dbox[axis];
+            h = if v < h { v } else { h };
         } else if d < 0.0 {
-            l = l.max(c * self.inv_dbox[axis]);
+            let v = c * self.inv_dbox[axis];
+            l = if v > l { v } else { l };
         } else if c < 0.0 {
             h = -1.0;
         }
         // Its high side: box0 + d u >= lo - m.
         let (d, c) = (self.dbox[axis + 2], lo - m - self.box0[axis + 2]);
         if d > 0.0 {
-            l = l.max(c * self.inv_dbox[axis + 2]);
+            let v = c * self.inv_dbox[axis + 2];
+            l = if v > l { v } else { l };
         } else if d < 0.0 {
-            h = h.min(c * self.inv_dbox[axis + 2]);
+            let v = c * self.inv_dbox[axis + 2];
+            h = if v < h { v } else { h };
         } else if c > 0.0 {
             h = -1.0;
         }
