@@ -452,7 +452,8 @@ impl SampleSet {
                 let first = p * self.spp as usize;
                 let ta = if ta > swept.t0 { ta } else { swept.t0 };
                 let tb = if tb < swept.t1 { tb } else { swept.t1 };
-                let (start, end) = (first + j0, first + (j1 + 1).max(j0));
+                // (`ta <= tb`, so `j0 <= j1`.)
+                let (start, end) = (first + j0, first + j1 + 1);
                 // Room for all of them first: then they are gathered without a
                 // test per sample (hits do not depend on where a batch ends).
                 if gathered.len + (end - start) > Gathered::CAPACITY {
@@ -582,8 +583,9 @@ impl SampleSet {
             return false;
         }
         let (first, end) = (slices.start.min(self.slices), slices.end.min(self.slices));
-        (y0..=y1).all(|py| {
-            (x0..=x1).all(|px| {
+        // (Half-open ranges: an inclusive range's iterator costs more per step.)
+        (y0..y1 + 1).all(|py| {
+            (x0..x1 + 1).all(|px| {
                 let p = self.pixel_index(px, py);
                 if far(p) <= near {
                     return true;
