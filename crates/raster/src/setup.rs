@@ -1,6 +1,6 @@
 //! Triangle setup and coverage in fixed point with a top-left fill rule.
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 /// Bits of sub-pixel precision of vertex and sample positions.
 pub const SUBPIXEL_BITS: u32 = 8;
@@ -551,12 +551,16 @@ impl MovingTriangle {
             (start[i], end[i]) = (corners[i].at(t0), corners[i].at(t1));
         }
         // One branch for all six corners (a branch per test was a quarter of the
-        // setup's time).
-        let mut valid = true;
+        // setup's time), each corner's three tests at once: `-G < x < G`, `-G < y
+        // < G`, `0 < z < inf`, which no NaN passes (in `callgrind`, 22 instructions
+        // a corner as four scalar tests with `abs`).
+        let (lo, hi) = (Vec3A::new(-GUARD_BAND, -GUARD_BAND, 0.0), Vec3A::new(GUARD_BAND, GUARD_BAND, f32::INFINITY));
+        let mut inside = glam::BVec3A::TRUE;
         for p in start.iter().chain(&end) {
-            valid &= (p.x.abs() < GUARD_BAND) & (p.y.abs() < GUARD_BAND) & (p.z > 0.0) & (p.z < f32::INFINITY);
+            let p = Vec3A::from(*p);
+            inside &= p.cmpgt(lo) & p.cmplt(hi);
         }
-        if !valid {
+        if !inside.all() {
             return None;
         }
         let mut ends = [[0i64; 2]; 6];
@@ -1166,5 +1170,45 @@ mod tests {
         assert!(TriangleSetup::new([v(0.0, 0.0), v(1.0, 1.0), v(2.0, 2.0)]).is_none());
         assert!(TriangleSetup::new([v(0.0, 0.0), v(f32::NAN, 1.0), v(2.0, 0.0)]).is_none());
         assert!(TriangleSetup::new([v(0.0, 0.0), v(1e9, 1.0), v(2.0, 0.0)]).is_none());
+    }
+
+    #[test]
+    fn moving_triangles_with_a_corner_outside_the_valid_range_at_either_end_are_rejected() {
+        // A triangle moving 4 px to the right over [0, 1]; corner 1 is replaced by
+        // `p` at time 0 moving with `d`, so it is `p + d` at the end.
+        let moving = |p: Vec3, d: Vec3| {
+            let corner = |q: Vec3, d: Vec3| LinearVertex { position: q, velocity: d, time: 0.0 };
+            let step = Vec3::new(4.0, 0.0, 0.0);
+            MovingTriangle::new(
+                [corner(Vec3::new(1.0, 1.0, 2.0), step), corner(p, d), corner(Vec3::new(1.0, 5.0, 2.0), step)],
+                0.0,
+                1.0,
+            )
+        };
+        let (p, step) = (Vec3::new(5.0, 1.0, 2.0), Vec3::new(4.0, 0.0, 0.0));
+        assert!(moving(p, step).is_some());
+        // Just inside the guard band at both ends, and at the end only.
+        let edge = GUARD_BAND * 0.75;
+        assert!(moving(Vec3::new(edge, 1.0, 2.0), Vec3::ZERO).is_some());
+        let outside = [
+            (Vec3::new(f32::NAN, 1.0, 2.0), step),
+            (Vec3::new(5.0, f32::NAN, 2.0), step),
+            (Vec3::new(5.0, 1.0, f32::NAN), step),
+            (p, Vec3::new(f32::NAN, 0.0, 0.0)),
+            (Vec3::new(GUARD_BAND, 1.0, 2.0), Vec3::ZERO),
+            (Vec3::new(-GUARD_BAND, 1.0, 2.0), Vec3::ZERO),
+            (Vec3::new(5.0, GUARD_BAND * 2.0, 2.0), Vec3::ZERO),
+            (Vec3::new(5.0, -GUARD_BAND * 2.0, 2.0), Vec3::ZERO),
+            // Leaves the guard band, or the camera's front, by the end only.
+            (Vec3::new(edge, 1.0, 2.0), Vec3::new(edge, 0.0, 0.0)),
+            (p, Vec3::new(0.0, 0.0, -2.0)),
+            (Vec3::new(5.0, 1.0, 0.0), step),
+            (Vec3::new(5.0, 1.0, -1.0), step),
+            (Vec3::new(5.0, 1.0, f32::INFINITY), step),
+            (p, Vec3::new(0.0, 0.0, f32::INFINITY)),
+        ];
+        for (p, d) in outside {
+            assert!(moving(p, d).is_none(), "{p} moving {d}");
+        }
     }
 }
