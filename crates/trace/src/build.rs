@@ -509,38 +509,102 @@ pub(crate) fn leaf_ref(start: u32, count: u32) -> u32 {
 }
 
 /// Collapses a binary tree into eight-wide nodes in depth-first order (node 0 is the
-/// root unless the root is a leaf): each node takes its binary children and keeps
-/// opening the inner child of largest area until it has [`WIDTH`]. Returns the
+/// root unless the root is a leaf), choosing which binary nodes become wide nodes
+/// so that the wide nodes' summed surface area, what rays pay for visiting them, is
+/// least: the dynamic programme of Ylitie, Karras and Laine ("Efficient Incoherent
+/// Ray Traversal on GPUs Through Compressed Wide BVHs", HPG 2017), over the binary
+/// tree's own leaves (their areas are paid however they are grouped). Returns the
 /// root reference and the depth in eight-wide levels (a lone leaf is depth 1).
+///
+/// Greedily opening each wide node's inner child of largest area until it had eight
+/// made wide nodes of 4.2 children on average on `fur_ball_20k`; this collapse
+/// keeps the image and cuts the ray queries' instructions (see `docs/design.md`).
 pub(crate) fn collapse(root: &Binary, out: &mut Vec<Wide>) -> (u32, u32) {
-    match root {
-        Binary::Leaf { start, count, .. } => (leaf_ref(*start, *count), 1),
-        Binary::Inner { children, .. } => {
-            let mut kids: Vec<&Binary> = vec![&children[0], &children[1]];
-            while kids.len() < WIDTH {
-                let widest = kids
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, k)| matches!(k, Binary::Inner { .. }))
-                    .max_by(|a, b| a.1.bounds().area().total_cmp(&b.1.bounds().area()))
-                    .map(|(i, _)| i);
-                let Some(i) = widest else { break };
-                if let Binary::Inner { children, .. } = kids[i] {
-                    kids[i] = &children[0];
-                    kids.insert(i + 1, &children[1]);
-                }
-            }
-            let index = out.len();
-            out.push(Wide { bounds: [None; WIDTH], children: [NONE; WIDTH] });
-            let mut depth = 0;
-            for (slot, kid) in kids.iter().enumerate() {
-                let (r, d) = collapse(kid, out);
-                depth = depth.max(d);
-                out[index].bounds[slot] = Some(kid.bounds());
-                out[index].children[slot] = r;
-            }
-            (index as u32, depth + 1)
+    let mut tables = Vec::new();
+    table(root, &mut tables);
+    emit(root, &tables, 0, out)
+}
+
+/// One binary node's choices, the nodes in pre-order: `cost[i]` is the least summed
+/// area of the wide nodes its subtree makes when it fills at most `i` (1 to
+/// [`WIDTH`]) child slots of a wide node above it, and `split[i]` how: 0 as one
+/// child (a leaf, or a wide node of its own), `k` as its left subtree in `k` slots
+/// and its right in `i - k`. `split[0]` is the left subtree's share of the eight
+/// slots of the node's own wide node.
+#[derive(Debug, Clone, Copy)]
+struct Table {
+    cost: [f64; WIDTH + 1],
+    split: [u8; WIDTH + 1],
+    /// Binary nodes in the subtree: its tables are this one and the next `len - 1`.
+    len: usize,
+}
+
+/// Pushes the tables of `node`'s subtree, in pre-order; returns `node`'s index.
+fn table(node: &Binary, tables: &mut Vec<Table>) -> usize {
+    let index = tables.len();
+    // A leaf fills one slot and makes no wide node: cost 0 however many slots.
+    tables.push(Table { cost: [0.0; WIDTH + 1], split: [0; WIDTH + 1], len: 1 });
+    if let Binary::Inner { children, .. } = node {
+        let left = table(&children[0], tables);
+        let right = table(&children[1], tables);
+        let (l, r) = (tables[left], tables[right]);
+        // The two subtrees in at most `i` slots, and the left one's share.
+        let spread = |i: usize| {
+            (1..i)
+                .map(|k| (l.cost[k] + r.cost[i - k], k as u8))
+                .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a })
+        };
+        // As one child: a wide node here, its children the subtrees' in eight slots.
+        let (children_cost, share) = spread(WIDTH);
+        let whole = node.bounds().area() + children_cost;
+        let t = &mut tables[index];
+        t.len = 1 + l.len + r.len;
+        (t.cost[1], t.split[0]) = (whole, share);
+        for i in 2..=WIDTH {
+            let (cost, k) = spread(i);
+            (t.cost[i], t.split[i]) = if cost < whole { (cost, k) } else { (whole, 0) };
         }
+    }
+    index
+}
+
+/// Writes the wide node of `node` (whose table is `tables[index]`) and those below
+/// it, in depth-first order.
+fn emit(node: &Binary, tables: &[Table], index: usize, out: &mut Vec<Wide>) -> (u32, u32) {
+    let children = match node {
+        Binary::Leaf { start, count, .. } => return (leaf_ref(*start, *count), 1),
+        Binary::Inner { children, .. } => children,
+    };
+    // The subtrees in eight slots, as `table` chose for this node's own wide node.
+    let (left, right) = (index + 1, index + 1 + tables[index + 1].len);
+    let share = usize::from(tables[index].split[0]);
+    let mut kids = Vec::with_capacity(WIDTH);
+    gather(&children[0], tables, left, share, &mut kids);
+    gather(&children[1], tables, right, WIDTH - share, &mut kids);
+    let at = out.len();
+    out.push(Wide { bounds: [None; WIDTH], children: [NONE; WIDTH] });
+    let mut depth = 0;
+    for (slot, &(kid, kid_index)) in kids.iter().enumerate() {
+        let (r, d) = emit(kid, tables, kid_index, out);
+        depth = depth.max(d);
+        out[at].bounds[slot] = Some(kid.bounds());
+        out[at].children[slot] = r;
+    }
+    (at as u32, depth + 1)
+}
+
+/// `node`'s subtree (its table at `index`) in at most `slots` children of a wide
+/// node, with their tables' indices: `node` itself, or its subtrees' children as
+/// its table chose.
+fn gather<'b>(node: &'b Binary, tables: &[Table], index: usize, slots: usize, kids: &mut Vec<(&'b Binary, usize)>) {
+    let k = tables[index].split[slots] as usize;
+    match node {
+        Binary::Inner { children, .. } if k > 0 => {
+            let right = index + 1 + tables[index + 1].len;
+            gather(&children[0], tables, index + 1, k, kids);
+            gather(&children[1], tables, right, slots - k, kids);
+        }
+        _ => kids.push((node, index)),
     }
 }
 
@@ -600,5 +664,92 @@ mod tests {
             sorted.sort_unstable();
             assert_eq!(sorted, (0..n).collect::<Vec<_>>(), "every triangle in one leaf");
         }
+    }
+
+    /// The collapse this one replaced: each wide node opens its inner child of
+    /// largest area until it has eight.
+    fn greedy(node: &Binary, out: &mut Vec<Wide>) -> u32 {
+        let Binary::Inner { children, .. } = node else {
+            let Binary::Leaf { start, count, .. } = node else { return NONE };
+            return leaf_ref(*start, *count);
+        };
+        let mut kids: Vec<&Binary> = vec![&children[0], &children[1]];
+        while kids.len() < WIDTH {
+            let inner = kids.iter().enumerate().filter(|(_, k)| matches!(k, Binary::Inner { .. }));
+            let Some((i, _)) = inner.max_by(|a, b| a.1.bounds().area().total_cmp(&b.1.bounds().area())) else {
+                break;
+            };
+            if let Binary::Inner { children, .. } = kids[i] {
+                kids[i] = &children[0];
+                kids.insert(i + 1, &children[1]);
+            }
+        }
+        let at = out.len();
+        out.push(Wide { bounds: [None; WIDTH], children: [NONE; WIDTH] });
+        for (slot, kid) in kids.iter().enumerate() {
+            let r = greedy(kid, out);
+            out[at].bounds[slot] = Some(kid.bounds());
+            out[at].children[slot] = r;
+        }
+        at as u32
+    }
+
+    /// The wide nodes' summed area, after checking the tree's shape (root reference
+    /// `root`): two to eight children a node in its first slots, children after
+    /// their parent, every leaf of `binary` once.
+    fn wide_area(binary: &Binary, root: u32, wide: &[Wide]) -> f64 {
+        let mut leaves = Vec::new();
+        if root & LEAF != 0 {
+            assert!(wide.is_empty(), "a lone leaf needs no node");
+            leaves.push(root);
+        } else {
+            assert_eq!(root, 0, "the root node comes first");
+        }
+        for (n, w) in wide.iter().enumerate() {
+            let used = w.children.iter().take_while(|&&c| c != NONE).count();
+            assert!((2..=WIDTH).contains(&used), "node {n}: {used} children");
+            assert!(w.children[used..].iter().all(|&c| c == NONE), "node {n}: a gap between children");
+            for &c in &w.children[..used] {
+                if c & LEAF != 0 {
+                    leaves.push(c);
+                } else {
+                    assert!(c as usize > n && (c as usize) < wide.len(), "node {n}: child {c}");
+                }
+            }
+        }
+        fn binary_leaves(node: &Binary, out: &mut Vec<u32>) {
+            match node {
+                Binary::Leaf { start, count, .. } => out.push(leaf_ref(*start, *count)),
+                Binary::Inner { children, .. } => children.iter().for_each(|c| binary_leaves(c, out)),
+            }
+        }
+        let mut want = Vec::new();
+        binary_leaves(binary, &mut want);
+        leaves.sort_unstable();
+        want.sort_unstable();
+        assert_eq!(leaves, want, "every leaf once");
+        let boxes = |w: &Wide| w.bounds.iter().flatten().fold(LinearBounds::EMPTY, |a, &b| a.union(b)).area();
+        wide.iter().map(boxes).sum()
+    }
+
+    /// The collapse keeps every leaf once in well-formed nodes, and its nodes' summed
+    /// area (what rays pay for visiting them) is never more than the greedy
+    /// collapse's, and less on scattered boxes.
+    #[test]
+    fn collapse_is_well_formed_and_costs_no_more_than_greedy() {
+        let mut gained = 0;
+        for n in [2, 5, 9, 64, 1000, 3000, 20_000] {
+            let bounds = scattered(n);
+            let mut ids: Vec<u32> = (0..n).collect();
+            let tree = build(&bounds, &mut ids, 0, 0);
+            let (mut optimal, mut reference) = (Vec::new(), Vec::new());
+            let (root, depth) = collapse(&tree, &mut optimal);
+            assert!(depth >= 1);
+            let greedy_root = greedy(&tree, &mut reference);
+            let (a, b) = (wide_area(&tree, root, &optimal), wide_area(&tree, greedy_root, &reference));
+            assert!(a <= b * (1.0 + 1e-12), "{n} boxes: {a} against greedy {b}");
+            gained += usize::from(a < b * (1.0 - 1e-9));
+        }
+        assert!(gained >= 2, "fewer, fuller nodes on the larger trees");
     }
 }

@@ -49,7 +49,9 @@
 //! subsets of more than 1024 triangles along their widest centroid axis only, and
 //! those of 2^17 or more in parallel chunks (bins are sums: the tree does not
 //! depend on the chunking). The binary tree is then collapsed into
-//! eight-wide nodes (each node keeps opening its child of largest area) whose child
+//! eight-wide nodes, choosing which binary nodes become wide ones so that their
+//! summed surface area is least (Ylitie, Karras and Laine, "Efficient Incoherent
+//! Ray Traversal on GPUs Through Compressed Wide BVHs", HPG 2017), whose child
 //! boxes are stored as structure-of-arrays planes, so one node visit tests eight
 //! boxes as two groups of four with SIMD `Vec4` arithmetic: fewer, larger nodes
 //! mean fewer dependent cache misses on the way down, which is what a shadow ray
