@@ -548,11 +548,12 @@ fn table(node: &Binary, tables: &mut Vec<Table>) -> usize {
         let left = table(&children[0], tables);
         let right = table(&children[1], tables);
         let (l, r) = (tables[left], tables[right]);
-        // The two subtrees in at most `i` slots, and the left one's share.
+        // The two subtrees in at most `i` slots, and the left one's share (at least
+        // one slot each, whatever the costs compare as).
         let spread = |i: usize| {
             (1..i)
                 .map(|k| (l.cost[k] + r.cost[i - k], k as u8))
-                .fold((f64::INFINITY, 0), |a, b| if b.0 < a.0 { b } else { a })
+                .fold((f64::INFINITY, 1), |a, b| if b.0 < a.0 { b } else { a })
         };
         // As one child: a wide node here, its children the subtrees' in eight slots.
         let (children_cost, share) = spread(WIDTH);
