@@ -454,6 +454,12 @@ impl SampleSet {
                 let tb = if tb < swept.t1 { tb } else { swept.t1 };
                 // (`ta <= tb`, so `j0 <= j1`.)
                 let (start, end) = (first + j0, first + j1 + 1);
+                // Inside the pixel's interval and the instance's (half-open), and not
+                // already nearer than every member (early depth rejection, exact).
+                let keep = |i: usize, depth: &[f32]| {
+                    let t = self.time[i];
+                    (t >= ta) & (t <= tb) & (t < swept.t1) & (depth[i] > swept.near)
+                };
                 // Room for all of them first: then they are gathered without a
                 // test per sample (hits do not depend on where a batch ends).
                 if gathered.len + (end - start) > Gathered::CAPACITY {
@@ -463,9 +469,7 @@ impl SampleSet {
                     // More strata than a batch holds (thousands of samples per
                     // pixel): a batch at a time.
                     for i in start..end {
-                        let t = self.time[i];
-                        let keep = (t >= ta) & (t <= tb) & (t < swept.t1) & (visibility.depth[i] > swept.near);
-                        gathered.push(i as u32, p as u32, keep);
+                        gathered.push(i as u32, p as u32, keep(i, &visibility.depth));
                         if gathered.full() {
                             tests += self.test_gathered(group, &mut gathered, visibility, tests_per_pixel);
                         }
@@ -473,12 +477,7 @@ impl SampleSet {
                     continue;
                 }
                 for i in start..end {
-                    // Inside the pixel's interval and the instance's (half-open), and
-                    // not already nearer than every member (early depth rejection,
-                    // exact).
-                    let t = self.time[i];
-                    let keep = (t >= ta) & (t <= tb) & (t < swept.t1) & (visibility.depth[i] > swept.near);
-                    gathered.push(i as u32, p as u32, keep);
+                    gathered.push(i as u32, p as u32, keep(i, &visibility.depth));
                 }
             }
         }

@@ -577,7 +577,7 @@ fn emit(node: &Binary, tables: &[Table], index: usize, out: &mut Vec<Wide>) -> (
         Binary::Inner { children, .. } => children,
     };
     // The subtrees in eight slots, as `table` chose for this node's own wide node.
-    let (left, right) = (index + 1, index + 1 + tables[index + 1].len);
+    let (left, right) = subtrees(tables, index);
     let share = usize::from(tables[index].split[0]);
     let mut kids = Vec::with_capacity(WIDTH);
     gather(&children[0], tables, left, share, &mut kids);
@@ -601,12 +601,18 @@ fn gather<'b>(node: &'b Binary, tables: &[Table], index: usize, slots: usize, ki
     let k = tables[index].split[slots] as usize;
     match node {
         Binary::Inner { children, .. } if k > 0 => {
-            let right = index + 1 + tables[index + 1].len;
-            gather(&children[0], tables, index + 1, k, kids);
+            let (left, right) = subtrees(tables, index);
+            gather(&children[0], tables, left, k, kids);
             gather(&children[1], tables, right, slots - k, kids);
         }
         _ => kids.push((node, index)),
     }
+}
+
+/// The table indices of the two subtrees of the inner node whose table is
+/// `tables[index]` (pre-order: the left one next, the right one after it).
+fn subtrees(tables: &[Table], index: usize) -> (usize, usize) {
+    (index + 1, index + 1 + tables[index + 1].len)
 }
 
 #[cfg(test)]
@@ -670,9 +676,9 @@ mod tests {
     /// The collapse this one replaced: each wide node opens its inner child of
     /// largest area until it has eight.
     fn greedy(node: &Binary, out: &mut Vec<Wide>) -> u32 {
-        let Binary::Inner { children, .. } = node else {
-            let Binary::Leaf { start, count, .. } = node else { return NONE };
-            return leaf_ref(*start, *count);
+        let children = match node {
+            Binary::Leaf { start, count, .. } => return leaf_ref(*start, *count),
+            Binary::Inner { children, .. } => children,
         };
         let mut kids: Vec<&Binary> = vec![&children[0], &children[1]];
         while kids.len() < WIDTH {
